@@ -1,0 +1,490 @@
+//! Every pair force conserves momentum to round-off.
+//!
+//! Each test builds a small scene (a few hundred particles) far from every
+//! wall (open edges, or in r–z a block well away from the axis), so there are
+//! no ghosts: every neighbour of every particle is a real particle and the
+//! pair terms must cancel exactly in Σ m a. Velocities, positions, densities
+//! and stresses are randomised (seeded), so the artificial viscosity, laminar
+//! viscosity, artificial pressure and the kernel gradient correction are all
+//! active and non-uniform. Then one force pass is evaluated with the solver's
+//! own pass functions on the solver's own packed points, and the residual
+//! |Σ m a − Σ m g| is compared with Σ |m a − m g| (or Σ |J| for impulses).
+//!
+//! Tolerance: 1e-12 relative. Each particle sums ~30 pair terms, each of them
+//! exact to a few ulp (1e-16), and the global sum adds a few hundred of those;
+//! the round-off floor is ~1e-14 · Σ|m a|. A pair term that is not
+//! antisymmetric (say, a mean density taken from one side only, or a
+//! one-sided gradient correction) leaves residuals of order 1e-3–1e-1, so the
+//! margin between the floor and a real error is many decades wide.
+//!
+//! Not pairwise, on purpose, and so not tested here: inside the soil the
+//! water pressure term takes the hydrostatic background p̂ in consistent
+//! difference form (`water_rates.rs`, the `ph` field of a water point,
+//! χ w p̂), which gives each mixture particle a net force −A ∇p̂ that is
+//! balanced by gravity, not by its neighbours. The water–water test therefore
+//! uses free water (χ = 0, no soil); the mixture tests take that background
+//! out of the packed points (ph = 0) before summing.
+
+mod common;
+
+use common::Lcg;
+use mudline::physics::darcy_drag::{drag_kick, DragVelocities};
+use mudline::physics::points::{PointSet, SoilPoint, WaterPoint};
+use mudline::physics::soil_rates::soil_forces;
+use mudline::physics::water_rates::water_forces;
+use mudline::{Scene, Simulation};
+
+const TOL: f64 = 1e-12;
+
+/// Which phases the scene has.
+#[derive(Clone, Copy, PartialEq)]
+enum Phases {
+    Water,
+    Soil,
+    Both,
+}
+
+/// A block of particles in the middle of a large open domain (plane strain),
+/// or in an r–z domain at r ∈ [3, 5] m, 12 h from the axis (no axis ghosts).
+fn scene_text(phases: Phases, axisymmetric: bool, permeability: f64) -> String {
+    let (geometry, x0, x1, left, bx) = if axisymmetric {
+        ("axisymmetric", 0.0, 8.0, "axis", [3.0, 5.0])
+    } else {
+        ("plane_strain", -4.0, 4.0, "open", [-1.0, 1.0])
+    };
+    let mut s = format!(
+        r#"
+[simulation]
+geometry = "{geometry}"
+spacing_m = 0.1
+end_time_s = 1.0
+gravity_m_s2 = 9.81
+[domain]
+x_min_m = {x0}
+x_max_m = {x1}
+z_min_m = -4.0
+z_max_m = 4.0
+left = "{left}"
+right = "open"
+bottom = "open"
+top = "open"
+"#
+    );
+    if phases != Phases::Soil {
+        s += &format!(
+            r#"
+[water]
+sound_speed_m_s = 40.0
+viscosity_pa_s = 0.05
+artificial_viscosity = 0.05
+artificial_viscosity_beta = 1.0
+artificial_pressure = 0.2
+reference_level_m = 1.0
+[[water.regions]]
+x_m = [{}, {}]
+z_m = [-1.0, 1.0]
+"#,
+            bx[0], bx[1]
+        );
+    }
+    if phases != Phases::Water {
+        // in the mixture scene the soil fills the lower 1.5 m of the water block
+        let ztop = if phases == Phases::Both { 0.5 } else { 1.0 };
+        s += &format!(
+            r#"
+[soil]
+grain_density_kg_m3 = 2650.0
+porosity = 0.4
+youngs_modulus_pa = 5.0e6
+poisson_ratio = 0.3
+friction_angle_deg = 30.0
+dilatancy_angle_deg = 0.0
+permeability_m_s = {permeability}
+artificial_viscosity = 0.1
+artificial_viscosity_beta = 1.0
+[[soil.regions]]
+x_m = [{}, {}]
+z_m = [-1.0, {ztop}]
+"#,
+            bx[0], bx[1]
+        );
+    }
+    s
+}
+
+/// The scene with randomised state, packed by the solver (`restore_state`
+/// sorts, packs, computes porosity, pressure and gradient corrections).
+fn randomised(phases: Phases, axisymmetric: bool, permeability: f64, seed: u64) -> Simulation {
+    let scene = Scene::from_toml(&scene_text(phases, axisymmetric, permeability)).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
+    let dd = sim.cfg.spacing_m;
+    let mut rng = Lcg(seed);
+    let mut st = sim.save_state();
+    if let Some(w) = &mut st.water {
+        for a in 0..w.len() {
+            w.x[a] += rng.sym(0.25 * dd);
+            w.z[a] += rng.sym(0.25 * dd);
+            w.vx[a] = rng.sym(1.0);
+            w.vz[a] = rng.sym(1.0);
+            // ±2 %: pressures of both signs (artificial pressure acts on p < 0)
+            w.rho[a] *= 1.0 + rng.sym(0.02);
+        }
+    }
+    if let Some(s) = &mut st.soil {
+        for i in 0..s.len() {
+            s.x[i] += rng.sym(0.25 * dd);
+            s.z[i] += rng.sym(0.25 * dd);
+            s.vx[i] = rng.sym(1.0);
+            s.vz[i] = rng.sym(1.0);
+            s.porosity[i] += rng.sym(0.05);
+            s.sxx[i] = -1e4 + rng.sym(2e4);
+            s.szz[i] = -1e4 + rng.sym(2e4);
+            s.sxz[i] = rng.sym(1e4);
+            s.shh[i] = -1e4 + rng.sym(2e4);
+        }
+    }
+    sim.restore_state(&st).unwrap();
+    assert_eq!(sim.ghost_count(), 0, "test scene must have no ghost particles");
+    sim
+}
+
+/// Accelerations of one force pass.
+struct Acc {
+    ax: Vec<f64>,
+    az: Vec<f64>,
+    drag: Vec<f64>,
+}
+
+fn water_pass(sim: &Simulation, water: &PointSet<WaterPoint>, soil: Option<(&PointSet<SoilPoint>, &PointSet<SoilPoint>)>) -> Acc {
+    let n = water.pts.len();
+    let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut bf, mut bo) = (vec![[0.0; 2]; n], vec![0u32; n]);
+    let ctx = sim.cfg.ctx();
+    let wp = sim.cfg.water.as_ref().unwrap();
+    let ghost = sim.water_ghosts().unwrap();
+    water_forces(&ctx, wp, water, ghost, soil, &sim.cfg.walls.mirrors, &mut ax, &mut az, &mut drag, &mut bf, &mut bo);
+    Acc { ax, az, drag }
+}
+
+fn soil_pass(sim: &Simulation, soil: &PointSet<SoilPoint>, water: Option<(&PointSet<WaterPoint>, &PointSet<WaterPoint>)>) -> Acc {
+    let n = soil.pts.len();
+    let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let ctx = sim.cfg.ctx();
+    let sp = sim.cfg.soil.as_ref().unwrap();
+    let ghost = sim.soil_ghosts().unwrap();
+    let shh = &sim.state.soil.as_ref().unwrap().shh;
+    soil_forces(&ctx, sp, soil, ghost, water, shh, &mut ax, &mut az, &mut drag);
+    Acc { ax, az, drag }
+}
+
+/// (Σ m a_x, Σ m a_z, Σ |m a|) of the pair terms: gravity taken out of a_z and,
+/// in r–z, the hoop terms (not pair terms) out of the x sums by skipping x.
+fn momentum_rate(masses: &[f64], acc: &Acc, g: f64) -> (f64, f64, f64) {
+    let (mut sx, mut sz, mut abs) = (0.0, 0.0, 0.0);
+    for (k, &m) in masses.iter().enumerate() {
+        let (fx, fz) = (m * acc.ax[k], m * (acc.az[k] + g));
+        sx += fx;
+        sz += fz;
+        abs += fx.abs() + fz.abs();
+    }
+    (sx, sz, abs)
+}
+
+fn check(what: &str, rate: (f64, f64, f64), check_x: bool) {
+    let (sx, sz, abs) = rate;
+    assert!(abs > 0.0, "{what}: no force at all");
+    let rx = sx.abs() / abs;
+    let rz = sz.abs() / abs;
+    eprintln!("{what}: |Σ m a_x|/Σ|m a| = {rx:.2e}, |Σ m a_z|/Σ|m a| = {rz:.2e} (Σ|m a| = {abs:.3e})");
+    assert!(rz < TOL, "{what}: z-momentum of the pair terms not conserved: {rz:.3e}");
+    if check_x {
+        assert!(rx < TOL, "{what}: x-momentum of the pair terms not conserved: {rx:.3e}");
+    }
+}
+
+fn masses_w(p: &PointSet<WaterPoint>) -> Vec<f64> {
+    p.pts.iter().map(|p| p.m).collect()
+}
+fn masses_s(p: &PointSet<SoilPoint>) -> Vec<f64> {
+    p.pts.iter().map(|p| p.m).collect()
+}
+
+/// (a) Water–water: pressure (with artificial pressure), Monaghan artificial
+/// viscosity and laminar viscosity, in free water (χ = 0).
+fn water_water(axisymmetric: bool) {
+    let sim = randomised(Phases::Water, axisymmetric, 1e-4, 11);
+    let pts = sim.water_points().unwrap();
+    assert!(pts.pts.iter().all(|p| p.ph == 0.0 && p.chi == 0.0), "free water has no hydrostatic background");
+    assert!(pts.pts.iter().any(|p| p.p < 0.0) && pts.pts.iter().any(|p| p.ap > 0.0), "artificial pressure must be active");
+    let acc = water_pass(&sim, pts, None);
+    let g = sim.cfg.gravity;
+    // r–z: the x component carries the hoop term p/(ρ r), not a pair term
+    check("water–water", momentum_rate(&masses_w(pts), &acc, g), !axisymmetric);
+}
+
+#[test]
+fn water_pair_forces_conserve_momentum() {
+    water_water(false);
+}
+
+#[test]
+fn water_pair_forces_conserve_z_momentum_axisymmetric() {
+    water_water(true);
+}
+
+/// (b) Soil–soil: effective stress divergence (volume form with T = w σ') and
+/// artificial viscosity, random non-uniform stresses.
+fn soil_soil(axisymmetric: bool) {
+    let sim = randomised(Phases::Soil, axisymmetric, 1e-4, 23);
+    let pts = sim.soil_points().unwrap();
+    let acc = soil_pass(&sim, pts, None);
+    // r–z: the x component carries the hoop term −σ'θθ/(ρ r)
+    check("soil–soil", momentum_rate(&masses_s(pts), &acc, sim.cfg.gravity), !axisymmetric);
+}
+
+#[test]
+fn soil_pair_forces_conserve_momentum() {
+    soil_soil(false);
+}
+
+#[test]
+fn soil_pair_forces_conserve_z_momentum_axisymmetric() {
+    soil_soil(true);
+}
+
+/// (c) Pore-pressure coupling alone, summed over both phases. The other pair
+/// terms are switched off in copies of the packed points (zero velocities,
+/// zero stress T and zero w p̃, w p̂, artificial pressure) while p̃ and the
+/// interpolated p̄ that the coupling reads are kept, so each pass returns
+/// exactly coupling − g.
+fn coupling_only(axisymmetric: bool) {
+    let sim = randomised(Phases::Both, axisymmetric, 1e-4, 37);
+    let mut w = sim.water_points().unwrap().clone();
+    let mut s = sim.soil_points().unwrap().clone();
+    for p in &mut w.pts {
+        (p.vx, p.vz, p.pw, p.ph, p.ap) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    }
+    for p in &mut s.pts {
+        (p.vx, p.vz, p.txx, p.tzz, p.txz) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    }
+    assert!(w.pts.iter().filter(|p| p.n < 1.0).count() > 100, "water inside the soil");
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(&sim, &w, Some((&s, sg)));
+    let mut shh = sim.state.soil.as_ref().unwrap().shh.clone();
+    shh.iter_mut().for_each(|v| *v = 0.0);
+    let n = s.pts.len();
+    let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    soil_forces(&sim.cfg.ctx(), sim.cfg.soil.as_ref().unwrap(), &s, sg, Some((&w, wg)), &shh, &mut ax, &mut az, &mut drag);
+    let as_ = Acc { ax, az, drag };
+    let g = sim.cfg.gravity;
+    let (wx, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);
+    let (sx, sz, sa) = momentum_rate(&masses_s(&s), &as_, g);
+    // the soil's side must be non-trivial for the test to mean anything
+    assert!(sa > 0.1 * wa, "soil coupling force {sa:.3e} vs water {wa:.3e}");
+    check("pore-pressure coupling (water + soil)", (wx + sx, wz + sz, wa + sa), !axisymmetric);
+}
+
+#[test]
+fn pore_pressure_coupling_conserves_momentum() {
+    coupling_only(false);
+}
+
+#[test]
+fn pore_pressure_coupling_conserves_z_momentum_axisymmetric() {
+    coupling_only(true);
+}
+
+/// (a)–(c) together in a mixture: every force pass at once, the randomised
+/// state as packed, with only the hydrostatic background p̂ taken out.
+fn all_pairs_in_mixture(axisymmetric: bool) {
+    let sim = randomised(Phases::Both, axisymmetric, 1e-4, 41);
+    let mut w = sim.water_points().unwrap().clone();
+    for p in &mut w.pts {
+        p.ph = 0.0;
+    }
+    let s = sim.soil_points().unwrap();
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(&sim, &w, Some((s, sg)));
+    let as_ = soil_pass(&sim, s, Some((&w, wg)));
+    let g = sim.cfg.gravity;
+    let (wx, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);
+    let (sx, sz, sa) = momentum_rate(&masses_s(s), &as_, g);
+    check("all pair forces in a mixture (p̂ = 0)", (wx + sx, wz + sz, wa + sa), !axisymmetric);
+
+    // Control: with the hydrostatic background left in, the same sums are far
+    // from zero (the background is one-sided by design); this shows the check
+    // sees a non-pairwise term when there is one.
+    let aw = water_pass(&sim, sim.water_points().unwrap(), Some((s, sg)));
+    let as_ = soil_pass(&sim, s, Some((sim.water_points().unwrap(), wg)));
+    let (_, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);
+    let (_, sz, sa) = momentum_rate(&masses_s(s), &as_, g);
+    let r = (wz + sz).abs() / (wa + sa);
+    eprintln!("control with p̂ kept: |Σ m a_z|/Σ|m a| = {r:.2e}");
+    assert!(r > 1e-6, "the hydrostatic background should leave a net force, residual {r:.3e}");
+}
+
+#[test]
+fn all_pair_forces_in_mixture_conserve_momentum() {
+    all_pairs_in_mixture(false);
+}
+
+#[test]
+fn all_pair_forces_in_mixture_conserve_z_momentum_axisymmetric() {
+    all_pairs_in_mixture(true);
+}
+
+/// (d) Semi-implicit drag: the velocity changes of one `drag_kick` over a kick
+/// interval τ carry no net momentum, Σ m_s Δv_s + Σ m_w Δv_w = 0 relative to
+/// Σ |m Δv|, in both components (pair impulses are equal and opposite in r–z
+/// too, the pair weight w̄ being symmetric). Run with a sand-like k = 1e-4 m/s
+/// and with the clay's k = 2e-7 m/s, where τ C/m ~ 1e4 (far past the explicit
+/// limit), with random velocities of both phases.
+fn drag(axisymmetric: bool, permeability: f64) {
+    let sim = randomised(Phases::Both, axisymmetric, permeability, 53);
+    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(&sim, w, Some((s, sg)));
+    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let tau = 1e-3;
+    let stiff = s.pts.iter().zip(&as_.drag).map(|(p, c)| tau * c / p.m).fold(0.0, f64::max);
+    eprintln!("k = {permeability:e} m/s: max τ C_i/m_i = {stiff:.3e}");
+    let mut rng = Lcg(7);
+    let vs: Vec<[f64; 2]> = (0..s.pts.len()).map(|_| [rng.sym(1.0), rng.sym(1.0)]).collect();
+    let vw: Vec<[f64; 2]> = (0..w.pts.len()).map(|_| [rng.sym(1.0), rng.sym(1.0)]).collect();
+    let (svx, svz): (Vec<f64>, Vec<f64>) = vs.iter().map(|v| (v[0], v[1])).unzip();
+    let (wvx, wvz): (Vec<f64>, Vec<f64>) = vw.iter().map(|v| (v[0], v[1])).unzip();
+    let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
+    let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
+    let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+    drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1));
+    let (mut px, mut pz, mut abs) = (0.0, 0.0, 0.0);
+    for (k, p) in s.pts.iter().enumerate() {
+        px += p.m * ds0[k];
+        pz += p.m * ds1[k];
+        abs += (p.m * ds0[k]).abs() + (p.m * ds1[k]).abs();
+    }
+    for (k, p) in w.pts.iter().enumerate() {
+        px += p.m * dw0[k];
+        pz += p.m * dw1[k];
+        abs += (p.m * dw0[k]).abs() + (p.m * dw1[k]).abs();
+    }
+    check(&format!("semi-implicit drag, k = {permeability:e} m/s"), (px, pz, abs), true);
+    // and the drag totals the kick relies on are the sums of the same pair coefficients
+    let cs: f64 = as_.drag.iter().sum();
+    let cw: f64 = aw.drag.iter().sum();
+    assert!((cs - cw).abs() < TOL * cs, "Σ_i C_i = {cs:e} but Σ_a C_a = {cw:e}");
+}
+
+#[test]
+fn drag_impulses_conserve_momentum() {
+    drag(false, 1e-4);
+}
+
+#[test]
+fn stiff_drag_impulses_conserve_momentum() {
+    drag(false, 2e-7);
+}
+
+#[test]
+fn drag_impulses_conserve_momentum_axisymmetric() {
+    drag(true, 1e-4);
+    drag(true, 2e-7);
+}
+
+/// (Σ F_x, Σ F_z, Σ |F|) of the forces m (a_step − a_pass) on one phase.
+/// The re-sort at the end of a step permutes the state arrays but not the
+/// rates (`Water::reorder`, `Soil::reorder`), so after the step `ax`, `az`
+/// are still in the order of the evaluation, the order of `a_pass`.
+fn contact_part(m: &[f64], ax0: &[f64], az0: &[f64], ax1: &[f64], az1: &[f64]) -> (f64, f64, f64) {
+    assert_eq!(ax0.len(), ax1.len());
+    let (mut fx, mut fz, mut abs) = (0.0, 0.0, 0.0);
+    for k in 0..m.len() {
+        let (cx, cz) = (m[k] * (ax1[k] - ax0[k]), m[k] * (az1[k] - az0[k]));
+        fx += cx;
+        fz += cz;
+        abs += cx.abs() + cz.abs();
+    }
+    (fx, fz, abs)
+}
+
+/// (e) Contact: the forces the solver's contact stage adds to the particles
+/// and the force it books on the body sum to zero. The contact forces are
+/// isolated as the difference between the accelerations of a real step
+/// (forces + contact, at x_n) and a force pass evaluated on the same packed
+/// state (identical inputs, deterministic per-particle sums, so the pass is
+/// bit-identical to the step's own); the particle order of the step's rates is the evaluation's. A moving
+/// body (velocity controlled, so friction acts against the sliding) with a
+/// rough soil interface and a smooth water interface, no ghost walls (those
+/// are covered by the pair tests: a ghost's reaction is the pair force).
+///
+/// Tolerance 1e-9 relative to Σ|F|: the subtraction (a_step − a_pass) loses
+/// the digits of a_pass, ~1e-16 · |a_pass| / |F/m| with the penalty force
+/// F = 2 m pen/Δt² ≫ m a_pass for any penetration above ~1e-7 d0.
+#[test]
+fn contact_forces_balance_the_body_force() {
+    let text = scene_text(Phases::Both, false, 1e-4)
+        + r#"
+[[bodies]]
+name = "block"
+soil_friction = 0.5
+water_friction = 0.0
+[bodies.shape]
+kind = "polygon"
+points_m = [[-0.4, -0.3], [0.4, -0.3], [0.4, 0.3], [-0.4, 0.3]]
+[bodies.motion]
+kind = "velocity"
+table = [[0.0, 0.3, -0.2]]
+"#;
+    let mut sim = Simulation::new(Scene::from_toml(&text).unwrap()).unwrap();
+    // push particles towards the body so many start within the contact distance
+    let dd = sim.cfg.spacing_m;
+    let mut rng = Lcg(5);
+    let mut st = sim.save_state();
+    let pull = |x: &mut f64, z: &mut f64, rng: &mut Lcg| {
+        if x.abs() < 0.7 && z.abs() < 0.6 {
+            *x -= 0.3 * dd * x.signum() * rng.next();
+            *z -= 0.3 * dd * z.signum() * rng.next();
+        }
+    };
+    if let Some(w) = &mut st.water {
+        for a in 0..w.len() {
+            pull(&mut w.x[a], &mut w.z[a], &mut rng);
+            w.vx[a] = rng.sym(0.5);
+            w.vz[a] = rng.sym(0.5);
+        }
+    }
+    if let Some(s) = &mut st.soil {
+        for i in 0..s.len() {
+            pull(&mut s.x[i], &mut s.z[i], &mut rng);
+            s.vx[i] = rng.sym(0.5);
+            s.vz[i] = rng.sym(0.5);
+        }
+    }
+    sim.restore_state(&st).unwrap();
+    assert_eq!(sim.ghost_count(), 0);
+
+    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(&sim, w, Some((s, sg)));
+    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let before = sim.save_state();
+    sim.step(None).unwrap();
+    let after = &sim.state;
+
+    let body = &after.bodies[0];
+    assert!(body.contact_count > 10, "only {} particles in contact", body.contact_count);
+    let (w0, w1) = (before.water.as_ref().unwrap(), after.water.as_ref().unwrap());
+    let fw = contact_part(&w0.mass, &aw.ax, &aw.az, &w1.ax, &w1.az);
+    let (s0, s1) = (before.soil.as_ref().unwrap(), after.soil.as_ref().unwrap());
+    let fs = contact_part(&s0.mass, &as_.ax, &as_.az, &s1.ax, &s1.az);
+    // each phase balances its own share of the body force
+    for (what, f, b) in [("water", fw, body.force_water_n), ("soil", fs, body.force_soil_n)] {
+        let r = ((f.0 + b[0]).abs() + (f.1 + b[1]).abs()) / f.2;
+        assert!(f.2 > 0.0 && r < 1e-9, "{what}: contact forces {f:?} vs body share {b:?}: residual {r:.3e}");
+    }
+    let (fx, fz, abs) = (fw.0 + fs.0, fw.1 + fs.1, fw.2 + fs.2);
+    let fb = body.force_n();
+    let (rx, rz) = ((fx + fb[0]).abs() / abs, (fz + fb[1]).abs() / abs);
+    eprintln!("contact: Σ F_particles = ({fx:.4e}, {fz:.4e}) N/m, body force = ({:.4e}, {:.4e}) N/m, residual {rx:.1e}, {rz:.1e}", fb[0], fb[1]);
+    assert!(rx < 1e-9 && rz < 1e-9, "contact forces on particles and body do not balance: {rx:.3e}, {rz:.3e}");
+}

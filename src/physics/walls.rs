@@ -347,6 +347,8 @@ impl Walls {
                 g.c = t.sound_speed(rho_i);
                 // the ghost stands for the mirrored area: keep the area, adjust the mass
                 g.m = g.area * g.w * g.rho;
+                g.inv_rho = 1.0 / g.rho;
+                g.hyd = rho_i * mp.gravity / (g.c * g.c);
                 g.pw = g.w * pg;
                 g.ap = if pg < 0.0 { mp.artificial_pressure * g.w * pg.abs() } else { 0.0 };
             }
@@ -389,6 +391,18 @@ impl Walls {
         for (i, p) in real.iter().enumerate() {
             self.mirrors_of(p.x, p.z, 1, |m| out.push(self.mirror_soil(m, p, i as u32, mp)));
         }
+    }
+
+    /// A water ghost recomputed from its source with its mirror.
+    #[inline]
+    pub fn refresh_water(&self, g: &WaterPoint, src: &WaterPoint, mp: &MirrorParams) -> WaterPoint {
+        self.mirror_water(g.mirror, src, g.src, mp)
+    }
+
+    /// A soil ghost recomputed from its source with its mirror.
+    #[inline]
+    pub fn refresh_soil(&self, g: &SoilPoint, src: &SoilPoint, mp: &MirrorParams) -> SoilPoint {
+        self.mirror_soil(g.mirror, src, g.src, mp)
     }
 
     /// Recomputes a soil ghost's mirrored fields from its source (after the

@@ -23,9 +23,10 @@
 //! diffusion applied to the intrinsic density ρ̃ minus its hydrostatic part
 //! (Fourtakas et al. 2019, with the Tait equation's local stiffness), never to η.
 
-use super::artificial_viscosity::monaghan;
+use super::artificial_viscosity::monaghan_inv;
 use super::darcy_drag::pair_coefficient;
 use super::points::{corrected_pair, Ctx, PointSet, SoilPoint, WaterParams, WaterPoint};
+use crate::neighbours::Neighbours;
 use rayon::prelude::*;
 
 /// Pore-pressure coupling of a pair per A_a A_i: the vector c with
@@ -50,8 +51,11 @@ pub fn water_forces(
     drag_total: &mut [f64],
     body_force: &mut [[f64; 2]],
     body_of: &mut [u32],
+    ww: &Neighbours,
+    ws: Option<&Neighbours>,
 ) {
     let k = ctx.kernel;
+    let r2max = k.support_sq;
     let h = k.h;
     let eta2 = 0.01 * h * h;
     let g = ctx.gravity;
@@ -61,15 +65,17 @@ pub fn water_forces(
     (ax, az, drag_total, body_force, body_of).into_par_iter().enumerate().with_min_len(128).for_each(|(a, (ax_o, az_o, drag_o, bf_o, bo_o))| {
         let pa = &water.pts[a];
         let eta_a = pa.w * pa.rho;
+        let inv_eta_a = 1.0 / eta_a;
         let pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| -> (f64, f64) {
             let (mut ax, mut az) = (0.0, 0.0);
             let r = r2.sqrt();
-            let (wab, f) = k.w_and_grad(r);
+            let f = k.grad_factor(r);
             let (gx, gz) = corrected_pair([pa.m11, pa.m12, pa.m22], [pb.m11, pb.m12, pb.m22], f * dx, f * dz);
             let (dvx, dvz) = (pa.vx - pb.vx, pa.vz - pb.vz);
-            let wbar = if axi { 0.5 * (pa.w + pb.w) } else { 1.0 };
+            let inv_wbar = if axi { 2.0 / (pa.w + pb.w) } else { 1.0 };
             let vdotx = dvx * dx + dvz * dz;
-            let pi = monaghan(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.rho + pb.rho), vdotx, r2);
+            let inv_r2e = 1.0 / (r2 + eta2);
+            let pi = monaghan_inv(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.inv_rho + pb.inv_rho), vdotx, inv_r2e);
             // Inside the soil the hydrostatic background p̂ goes in consistent
             // difference form (p̂_b − p̂_a) and only the rest p − p̂ in the symmetric,
             // momentum-conserving form: (p_a − p̂_a) + (p_b − p̂_b) + (p̂_b − p̂_a).
@@ -79,55 +85,51 @@ pub fn water_forces(
             let mut pres = pa.pw + pb.pw - 2.0 * pa.ph;
             let rr = pa.ap + pb.ap;
             if rr > 0.0 {
-                pres += (wab * wp.inv_w_dd).powf(wp.ap_exponent) * rr;
+                pres += (k.w(r) * wp.inv_w_dd).powf(wp.ap_exponent) * rr;
             }
             // per unit mass: A_b (·) / η_a for the pressure, m_b Π / w̄ for viscosity
-            let coef = pb.area * pres / eta_a + pb.m * pi / wbar;
+            let coef = pb.area * pres * inv_eta_a + pb.m * pi * inv_wbar;
             ax -= coef * gx;
             az -= coef * gz;
             if mu > 0.0 {
                 // x_ab·∇W / (r² + η²) ≤ 0: damps the relative velocity
-                let visc = pb.m * mu * (pa.n + pb.n) * f * r2 / ((r2 + eta2) * pa.rho * pb.rho * wbar);
+                let visc = pb.m * mu * (pa.n + pb.n) * f * r2 * inv_r2e * pa.inv_rho * pb.inv_rho * inv_wbar;
                 ax += visc * dvx;
                 az += visc * dvz;
             }
             (ax, az)
         };
         let (mut ax, mut az) = (0.0, 0.0);
-        ctx.for_neighbours(water, pa.x, pa.z, |_, pb, dx, dz, r2| {
-            let (x, z) = pair(pb, dx, dz, r2);
-            ax += x;
-            az += z;
-        });
         // ghosts of a body's surface: their push is that body's reaction force
         let (mut bfx, mut bfz, mut bo) = (0.0, 0.0, super::walls::NONE);
-        ctx.for_neighbours(ghost, pa.x, pa.z, |_, pb, dx, dz, r2| {
+        ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, is_ghost, pb, dx, dz, r2| {
             let (x, z) = pair(pb, dx, dz, r2);
             ax += x;
             az += z;
-            let body = mirrors[pb.mirror as usize].body;
-            if body != super::walls::NONE && (bo == super::walls::NONE || bo == body) {
-                bo = body;
-                bfx += x;
-                bfz += z;
+            if is_ghost {
+                let body = mirrors[pb.mirror as usize].body;
+                if body != super::walls::NONE && (bo == super::walls::NONE || bo == body) {
+                    bo = body;
+                    bfx += x;
+                    bfz += z;
+                }
             }
         });
         *bf_o = [pa.m * bfx, pa.m * bfz];
         *bo_o = bo;
 
         let mut drag = 0.0;
-        if let Some((s_real, s_ghost)) = soil {
+        if let (Some((s_real, s_ghost)), Some(ws)) = (soil, ws) {
             let mut coupling = |pi: &SoilPoint, dx: f64, dz: f64, r2: f64, real: bool| {
                 let (wai, f) = k.w_and_grad(r2.sqrt());
                 let (cx, cz) = coupling(ctx, pa, pi, f * dx, f * dz);
-                ax += pi.area * cx / eta_a;
-                az += pi.area * cz / eta_a;
+                ax += pi.area * cx * inv_eta_a;
+                az += pi.area * cz * inv_eta_a;
                 if real && pa.k_drag > 0.0 {
                     drag += pair_coefficient(ctx, pi, pa, wai);
                 }
             };
-            ctx.for_neighbours(s_real, pa.x, pa.z, |_, pi, dx, dz, r2| coupling(pi, dx, dz, r2, true));
-            ctx.for_neighbours(s_ghost, pa.x, pa.z, |_, pi, dx, dz, r2| coupling(pi, dx, dz, r2, false));
+            ws.each(a, &s_real.pts, &s_ghost.pts, pa.x, pa.z, r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
         }
         az -= g;
         if axi {
@@ -142,43 +144,55 @@ pub fn water_forces(
 
 /// Apparent-density rate of every real water particle, from the velocities
 /// held in the points (refreshed to t_{n+½}).
-pub fn water_continuity(ctx: &Ctx, wp: &WaterParams, water: &PointSet<WaterPoint>, ghost: &PointSet<WaterPoint>, drho: &mut [f64]) {
+/// Also returns, in `kgc`, the gradient correction of the current positions
+/// for the next step (one pass fewer per step than a separate correction pass).
+pub fn water_continuity(
+    ctx: &Ctx,
+    wp: &WaterParams,
+    water: &PointSet<WaterPoint>,
+    ghost: &PointSet<WaterPoint>,
+    drho: &mut [f64],
+    kgc: &mut [[f64; 3]],
+    ww: &Neighbours,
+) {
     let k = ctx.kernel;
+    let r2max = k.support_sq;
     let h = k.h;
     let eta2 = 0.01 * h * h;
-    let rho0 = wp.tait.rho0;
     let c0 = wp.tait.c0;
-    let g = ctx.gravity;
     let delta_hc = wp.delta * h * c0;
     let axi = ctx.axisymmetric;
-    drho.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, out)| {
+    (drho, kgc).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (out, kgc_o))| {
         let pa = &water.pts[a];
         let mut deta = 0.0;
         let mut lap = 0.0;
+        let mut l = [0.0; 3];
         let mut pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| {
             let f = k.grad_factor(r2.sqrt());
+            let ml = -pb.area * f;
+            l[0] += ml * dx * dx;
+            l[1] += ml * dx * dz;
+            l[2] += ml * dz * dz;
             // Plain kernel gradient on purpose: then dρ/dt is the rate of the
             // kernel-sum packing and density stays tied to particle spacing; with
             // the per-particle correction the two drift apart in flow and the
             // water slowly overcompacts (30 % in 20 s of U-tube flow).
             deta += pb.area * f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
             if delta_hc > 0.0 {
-                // Laplacian of the dynamic part of ρ̃: x_ab·∇W/(r² + η²) ≤ 0
-                // hydrostatic difference ρ̃_b − ρ̃_a = ρ̄ g (z_a − z_b) / c(ρ̄)², with the
-                // Tait sound speed c = c0 (ρ̄/ρ0)³ of the pair's mean density (the
-                // linear ρ0 g/c0² drains density at depth when p/B is not small)
-                let rbar = 0.5 * (pa.rho_i + pb.rho_i);
-                let r3 = rbar * rbar * rbar / (rho0 * rho0 * rho0);
-                let hydro = rbar * g / (c0 * c0 * r3 * r3);
+                // Laplacian of the dynamic part of ρ̃: x_ab·∇W/(r² + η²) ≤ 0.
+                // Hydrostatic difference ρ̃_b − ρ̃_a = (ρ̃ g / c²)|pair (z_a − z_b) with
+                // the Tait sound speed c = c0 (ρ̃/ρ0)³ of each particle (the linear
+                // ρ0 g/c0² drains density at depth when p/B is not small).
+                let hydro = 0.5 * (pa.hyd + pb.hyd);
                 lap -= pb.area * 2.0 * (pb.rho_i - pa.rho_i - hydro * (pa.z - pb.z)) * f * r2 / (r2 + eta2);
             }
         };
-        ctx.for_neighbours(water, pa.x, pa.z, |_, pb, dx, dz, r2| pair(pb, dx, dz, r2));
-        ctx.for_neighbours(ghost, pa.x, pa.z, |_, pb, dx, dz, r2| pair(pb, dx, dz, r2));
+        ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| pair(pb, dx, dz, r2));
         let mut d = pa.rho * deta + pa.n * delta_hc * lap;
         if axi {
             d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
         }
         *out = d;
+        *kgc_o = super::gradient_correction::correction_from(l);
     });
 }

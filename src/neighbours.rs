@@ -128,6 +128,22 @@ impl Neighbours {
         }
     }
 
+    /// As [`each`](Self::each), over the real neighbours only.
+    #[inline(always)]
+    pub fn each_real<P: HasPos>(&self, i: usize, real: &[P], x: f64, z: f64, r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+        let s = i * self.stride;
+        for &e in &self.entries[s..s + self.count_real[i] as usize] {
+            let j = e as usize;
+            let p = &real[j];
+            let dx = x - p.x();
+            let dz = z - p.z();
+            let r2 = dx * dx + dz * dz;
+            if r2 < r2max {
+                f(j, p, dx, dz, r2);
+            }
+        }
+    }
+
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         self.entries.capacity() * 4 + self.count.capacity() * 4

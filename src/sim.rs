@@ -153,6 +153,9 @@ pub struct Simulation {
     pub timers: StageTimers,
     work: Work,
     pool: Arc<rayon::ThreadPool>,
+    /// The state passed `check` (false after a restore): an injected bad value
+    /// is then diagnosed where it is, before a step spreads it to neighbours.
+    checked: bool,
 }
 
 impl Config {
@@ -274,7 +277,7 @@ impl Simulation {
             .soil
             .as_ref()
             .map(|s| s.z.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 0.5 * dd);
-        let mut sim = Simulation { scene, cfg, mudline_m, state, timers: StageTimers::default(), work, pool: Arc::new(pool) };
+        let mut sim = Simulation { scene, cfg, mudline_m, state, timers: StageTimers::default(), work, pool: Arc::new(pool), checked: false };
         sim.initialise_water().map_err(|e| SceneError::new("scene", e.message))?;
         Ok(sim)
     }
@@ -377,6 +380,7 @@ impl Simulation {
             return Err(StepError { message: "state belongs to a different scene (particle or body counts differ)".into() });
         }
         self.state = state.clone();
+        self.checked = false;
         self.load_layout();
         let pool = self.pool.clone();
         pool.install(|| self.prepare())
@@ -715,6 +719,10 @@ impl Simulation {
                     message: format!("step limit simulation.max_steps = {max} reached at t = {:.6} s", self.state.time_s),
                 });
             }
+        }
+        if !self.checked {
+            self.check()?;
+            self.checked = true;
         }
         // forces at t_n
         let t0 = Instant::now();
@@ -1105,6 +1113,20 @@ impl Simulation {
     }
     pub fn soil_ghosts(&self) -> Option<&PointSet<SoilPoint>> {
         self.work.soil_ghost.as_ref()
+    }
+    /// Neighbour lists of the last rebuild (water–water, soil–soil, water→soil, soil→water).
+    pub fn neighbour_lists(&self) -> &NeighbourState {
+        &self.state.nbr
+    }
+    /// Re-sorts the particles and rebuilds ghosts and neighbour lists now, as
+    /// the step does when particles have drifted half the skin (for tools and
+    /// tests that move particles by hand).
+    pub fn rebuild_neighbours(&mut self) -> Result<(), StepError> {
+        let pool = self.pool.clone();
+        pool.install(|| {
+            self.rebuild()?;
+            self.prepare()
+        })
     }
     /// Runs `f` on this simulation's thread pool.
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {

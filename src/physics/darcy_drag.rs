@@ -101,8 +101,8 @@ pub fn drag_kick(
         let s = &soil.pts[i];
         let rate_s = soil_drag_total[i] / s.m;
         let (mut jx, mut jz) = (0.0, 0.0);
-        sw.each(i, &water.pts, &water.pts, s.x, s.z, r2max, |a, ghost, pa, _, _, r2| {
-            if ghost || pa.k_drag <= 0.0 {
+        sw.each_real(i, &water.pts, s.x, s.z, r2max, |a, pa, _, _, r2| {
+            if pa.k_drag <= 0.0 {
                 return;
             }
             let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
@@ -122,10 +122,7 @@ pub fn drag_kick(
         }
         let rate_a = water_drag_total[a] / pa.m;
         let (mut jx, mut jz) = (0.0, 0.0);
-        ws.each(a, &soil.pts, &soil.pts, pa.x, pa.z, r2max, |i, ghost, s, _, _, r2| {
-            if ghost {
-                return;
-            }
+        ws.each_real(a, &soil.pts, pa.x, pa.z, r2max, |i, s, _, _, r2| {
             let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
             let rate_s = soil_drag_total[i] / s.m;
             jx += pair_impulse(c, tau, v.water_vx[a] - v.soil_vx[i], rate_s, rate_a);

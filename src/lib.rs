@@ -28,6 +28,7 @@
 
 #![deny(unsafe_code)]
 
+pub mod bench;
 pub mod fmi;
 pub mod grid;
 pub mod kernel;

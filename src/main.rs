@@ -47,6 +47,23 @@ enum Command {
         #[arg(long, value_name = "TEXT")]
         case: Option<String>,
     },
+    /// Time the step loop: particle-steps/s, bytes per particle, wall time, per thread count.
+    Bench {
+        /// Scene file (default: examples/scenes/dam_break.toml at Δd = 0.0125 m, 12,800 particles).
+        scene: Option<PathBuf>,
+        /// Override the particle spacing Δd [m].
+        #[arg(long, value_name = "M")]
+        spacing: Option<f64>,
+        /// Timed steps per variant.
+        #[arg(long, default_value_t = 1000)]
+        steps: u64,
+        /// Untimed steps first (the flow gets going, lists reach their size).
+        #[arg(long, default_value_t = 100)]
+        warmup: u64,
+        /// Thread counts to compare, comma separated (default: 1 and all cores).
+        #[arg(long, value_delimiter = ',')]
+        threads: Vec<usize>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -54,6 +71,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run { scene, out, spacing, end_time, no_snapshots } => run(&scene, &out, spacing, end_time, !no_snapshots),
         Command::Verify { quick, out, scenes, case } => verify(quick, &out, scenes, case),
+        Command::Bench { scene, spacing, steps, warmup, threads } => bench(scene, spacing, steps, warmup, threads),
     };
     match result {
         Ok(code) => code,
@@ -126,4 +144,25 @@ fn verify(quick: bool, out: &Path, scenes: Option<PathBuf>, case: Option<String>
     let report = mudline::verify::run_all(&opts, |msg| eprintln!("{msg}"))?;
     eprintln!("wrote {}", out.join("verify.md").display());
     Ok(if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+fn bench(scene: Option<PathBuf>, spacing: Option<f64>, steps: u64, warmup: u64, threads: Vec<usize>) -> Result<ExitCode, Box<dyn std::error::Error>> {
+    let (scene, spacing) = match scene {
+        Some(s) => (s, spacing),
+        None => (mudline::verify::default_scene_dir()?.join("dam_break.toml"), spacing.or(Some(0.0125))),
+    };
+    let threads = if threads.is_empty() {
+        let all = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+        if all > 1 { vec![1, all] } else { vec![1] }
+    } else {
+        threads
+    };
+    if let Some(&t) = threads.iter().find(|&&t| t == 0) {
+        return Err(format!("--threads: {t} is not allowed (1 or more)").into());
+    }
+    let opts = mudline::bench::BenchOptions { scene: &scene, spacing_m: spacing, warmup, steps, threads: &threads };
+    eprintln!("bench: {}{}", scene.display(), spacing.map(|d| format!(" at Δd = {d} m")).unwrap_or_default());
+    let rows = mudline::bench::run(&opts, |m| eprintln!("{m}"))?;
+    print!("{}", mudline::bench::table(&rows));
+    Ok(ExitCode::SUCCESS)
 }

@@ -146,6 +146,6 @@ impl Neighbours {
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        self.entries.capacity() * 4 + self.count.capacity() * 4
+        (self.entries.capacity() + self.count.capacity() + self.count_real.capacity()) * 4
     }
 }

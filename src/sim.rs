@@ -345,7 +345,8 @@ impl Simulation {
         self.pool.current_num_threads()
     }
 
-    /// Bytes of particle storage per particle (state, derived and packed arrays).
+    /// Bytes held per particle: state, derived and packed arrays, ghosts,
+    /// scratch and the neighbour lists.
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.particle_count().max(1) as f64;
         let w = self.water_count() as f64;
@@ -359,8 +360,11 @@ impl Simulation {
             + self.work.wscratch.capacity() * std::mem::size_of::<WaterPoint>()
             + self.work.sscratch.capacity() * std::mem::size_of::<SoilPoint>()
             + self.work.dv.iter().map(|v| v.capacity() * 8).sum::<usize>();
+        let nb = &self.state.nbr;
+        let lists = nb.ww.bytes() + nb.ss.bytes() + nb.ws.bytes() + nb.sw.bytes();
         (w * Water::bytes_per_particle() as f64 + s * Soil::bytes_per_particle() as f64 + packed + 8.0 * n
             + ghosts as f64
+            + lists as f64
             + scratch as f64)
             / n
     }

@@ -89,7 +89,7 @@ pub fn registry() -> Vec<Case> {
                           as the x-extent of the (single, rectangular) soil region, the flow being \
                           horizontal through the bottom of the U.",
             scene_file: "utube.toml",
-            spacings_m: &[0.1, 0.05, 0.025],
+            spacings_m: &[0.2, 0.1, 0.05],
             end_time_s: None,
             measures: &[Measure { name: "max over 0–200 s of |δZ/δZ0 − exp(−2kt/L)| at level_difference", tolerance: 0.03 }],
             reference_source: "Darcy's law, δZ = δZ0 exp(−2k(t − t0)/L) (Wu et al. 2018, Eq. 51; \

@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Spudcan penetration through an FMI master: the README's main job.
+
+FMPy's `simulate_fmu` steps `target/fmu/Spudcan.fmu` in velocity control (a
+constant downward `velocity` input, held over each communication step) from
+the packaged scene's start (tip at the mudline) to the target depth, and
+writes
+
+    OUT/penetration.csv   time [s], penetration_over_diameter [-], penetration [m],
+                          resistance_force [N], resistance [Pa], pore_pressure_base [Pa],
+                          excess_pore_pressure_base [Pa], max_excess_pore_pressure [Pa],
+                          stable_time_step [s]
+    OUT/penetration.png   resistance and excess pore pressure against d/D
+
+    python examples/spudcan_penetration.py             # sand, scene's spacing, to d/D = 0.67
+    python examples/spudcan_penetration.py --short     # Δd = 0.5 m, to d/D = 0.3 (about a minute)
+    python examples/spudcan_penetration.py --scene clay --to 0.8
+"""
+
+import argparse
+import csv
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUTPUTS = ["penetration", "resistance_force", "resistance", "pore_pressure_base",
+           "excess_pore_pressure_base", "max_excess_pore_pressure", "stable_time_step"]
+UNITS = {"penetration": "m", "resistance_force": "N", "resistance": "Pa",
+         "pore_pressure_base": "Pa", "excess_pore_pressure_base": "Pa", "max_excess_pore_pressure": "Pa",
+         "stable_time_step": "s"}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--fmu", default=str(ROOT / "target" / "fmu" / "Spudcan.fmu"))
+    ap.add_argument("--scene", default="sand", help="the FMU's `scene` parameter: sand, clay or a scene TOML path")
+    ap.add_argument("--spacing", type=float, help="particle spacing [m] (default: the scene's; 0.5 with --short)")
+    ap.add_argument("--velocity", type=float, help="downward speed [m/s] (default: the scene's)")
+    ap.add_argument("--to", type=float, help="stop at this d/D (default 0.67; 0.3 with --short)")
+    ap.add_argument("--step", type=float, default=0.1, help="communication step [s]")
+    ap.add_argument("--short", action="store_true", help="coarse and shallow: a quick check")
+    ap.add_argument("--out", default=str(ROOT / "out" / "penetration"))
+    args = ap.parse_args()
+
+    from fmpy import read_model_description, simulate_fmu
+
+    md = read_model_description(args.fmu)
+    start = {v.name: v.start for v in md.modelVariables}
+    spacing = args.spacing or (0.5 if args.short else None)
+    target = args.to or (0.3 if args.short else 0.67)
+    velocity = args.velocity or float(start["velocity"])
+    if not velocity > 0.0:
+        sys.exit(f"--velocity must be > 0 m/s (downward), got {velocity}")
+    diameter = float(start["diameter"])
+    # an upper bound (the widest section trails the tip by Lb < D/2): the run
+    # stops at the first communication point past the target d/D
+    stop_time = (target + 0.5) * diameter / velocity + 1.0
+
+    start_values = {"scene": args.scene}
+    if spacing:
+        start_values["spacing"] = spacing
+    signal = np.array([(0.0, velocity, 0.0)],
+                      dtype=[("time", np.float64), ("velocity", np.float64), ("load", np.float64)])
+
+    print(f"{args.fmu}: scene {args.scene}, spacing {spacing or 'of the scene'}, {velocity} m/s, to d/D = {target}")
+    t0 = time.time()
+
+    def below_target(_time, recorder):
+        # False stops the run: the last recorded d/D has reached the target
+        k = [c[0] for c in recorder.cols].index("penetration")
+        return not recorder.rows or recorder.rows[-1][k] / diameter < target
+
+    r = simulate_fmu(args.fmu, start_time=0.0, stop_time=stop_time, output_interval=args.step, input=signal,
+                     start_values=start_values, output=OUTPUTS, step_finished=below_target)
+    wall = time.time() - t0
+    dd = r["penetration"] / diameter
+    print(f"{len(r)} rows in {wall:.1f} s wall; last d/D = {dd[-1]:.3f}, "
+          f"resistance {r['resistance'][-1] / 1e3:.1f} kPa")
+
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "penetration.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["time [s]", "penetration_over_diameter [-]"] + [f"{n} [{UNITS[n]}]" for n in OUTPUTS])
+        for row, d in zip(r, dd):
+            w.writerow([repr(float(row[0])), repr(float(d))] + [repr(float(x)) for x in list(row)[1:]])
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print(f"wrote {out / 'penetration.csv'} (matplotlib missing: no plot)")
+        return
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 5), sharey=True)
+    a.plot(r["resistance"] / 1e3, dd)
+    a.set_xlabel("resistance [kPa]")
+    a.set_ylabel("d / D [-]")
+    a.invert_yaxis()
+    b.plot(r["excess_pore_pressure_base"] / 1e3, dd, label="below the base centre")
+    b.plot(r["max_excess_pore_pressure"] / 1e3, dd, label="maximum in the domain")
+    b.set_xlabel("excess pore pressure [kPa]")
+    b.legend()
+    for ax in (a, b):
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"Spudcan.fmu, scene {args.scene}, {velocity} m/s (FMPy master)")
+    fig.tight_layout()
+    fig.savefig(out / "penetration.png", dpi=120)
+    print(f"wrote {out / 'penetration.csv'} and {out / 'penetration.png'}")
+
+
+if __name__ == "__main__":
+    main()

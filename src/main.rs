@@ -47,6 +47,14 @@ enum Command {
         #[arg(long, value_name = "TEXT")]
         case: Option<String>,
     },
+    /// ISO 19905-1 bearing-capacity curve of a spudcan scene as CSV on stdout (d/D from 0 to --to).
+    Iso {
+        /// Scene file (TOML) with a spudcan body.
+        scene: PathBuf,
+        /// Largest d/D.
+        #[arg(long, default_value_t = 1.0)]
+        to: f64,
+    },
     /// Time the step loop: particle-steps/s, bytes per particle, wall time, per thread count.
     Bench {
         /// Scene file (default: examples/scenes/dam_break.toml at Δd = 0.0125 m, 12,800 particles).
@@ -71,6 +79,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run { scene, out, spacing, end_time, no_snapshots } => run(&scene, &out, spacing, end_time, !no_snapshots),
         Command::Verify { quick, out, scenes, case } => verify(quick, &out, scenes, case),
+        Command::Iso { scene, to } => iso(&scene, to),
         Command::Bench { scene, spacing, steps, warmup, threads } => bench(scene, spacing, steps, warmup, threads),
     };
     match result {
@@ -164,5 +173,21 @@ fn bench(scene: Option<PathBuf>, spacing: Option<f64>, steps: u64, warmup: u64, 
     eprintln!("bench: {}{}", scene.display(), spacing.map(|d| format!(" at Δd = {d} m")).unwrap_or_default());
     let rows = mudline::bench::run(&opts, |m| eprintln!("{m}"))?;
     print!("{}", mudline::bench::table(&rows));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn iso(scene: &Path, to: f64) -> Result<ExitCode, Box<dyn std::error::Error>> {
+    let sc = mudline::Scene::from_file(scene)?;
+    if !(to > 0.0 && to <= 5.0) {
+        return Err(format!("--to: {to} is outside the allowed range (0, 5]").into());
+    }
+    let dds: Vec<f64> = (0..=200).map(|k| -0.2 + (to + 0.2) * k as f64 / 200.0).collect();
+    let (names, cols, how) = mudline::reference::bearing_capacity::scene_curves(&sc, &dds)?;
+    println!("# ISO 19905-1 for {}: {how}", scene.display());
+    println!("penetration_over_diameter [-],{}", names.join(","));
+    for (k, r) in dds.iter().enumerate() {
+        let vals: Vec<String> = cols.iter().map(|c| format!("{:.6e}", c[k])).collect();
+        println!("{r:.5},{}", vals.join(","));
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -168,6 +168,68 @@ pub fn penetration_curve(diameter_m: f64, cone_height_m: f64, soil: Soil, d_over
         .collect()
 }
 
+/// Undrained strength of a Drucker–Prager (Mohr–Coulomb matched) soil from
+/// its geostatic state: su = c cos φ + p'0 sin φ, the Mohr–Coulomb radius at
+/// the initial mean effective stress p'0 = (1 + 2 K0)/3 · γ' z (an undrained
+/// path of a non-dilatant perfectly plastic soil keeps p' until failure),
+/// with the cohesion's own gradient. Linear in depth.
+pub fn su_from_geostatic(cohesion_pa: f64, cohesion_gradient_pa_m: f64, phi_deg: f64, k0: f64, gamma_eff_n_m3: f64) -> LinearProfile {
+    let (s, c) = (phi_deg.to_radians().sin(), phi_deg.to_radians().cos());
+    LinearProfile {
+        at_mudline_pa: cohesion_pa * c,
+        gradient_pa_m: cohesion_gradient_pa_m * c + s * (1.0 + 2.0 * k0) / 3.0 * gamma_eff_n_m3,
+    }
+}
+
+/// ISO 19905-1 curves of a spudcan scene (its first spudcan body, its soil
+/// and water): columns named with units, and a sentence on how each was
+/// derived. Sand (k ≥ 1e-6 m/s, drained) gives q with φ and with φ − 5°;
+/// clay (k < 1e-6 m/s, undrained) gives q = su Nc sc dc + γ' D with su of
+/// [`su_from_geostatic`].
+pub fn scene_curves(scene: &crate::Scene, d_over_diameter: &[f64]) -> Result<(Vec<String>, Vec<Vec<f64>>, String), String> {
+    let so = scene.soil.as_ref().ok_or("the scene has no soil")?;
+    let rho_w = scene.water.as_ref().map(|w| w.density_kg_m3).unwrap_or(0.0);
+    let gamma_eff = (1.0 - so.porosity) * (so.grain_density_kg_m3 - rho_w) * scene.simulation.gravity_m_s2;
+    let (diameter_m, lb) = scene
+        .bodies
+        .iter()
+        .find_map(|b| match b.shape {
+            crate::scene::ShapeSection::Spudcan { diameter_m, underside_height_m, .. } => Some((diameter_m, underside_height_m)),
+            _ => None,
+        })
+        .ok_or("the scene has no spudcan body")?;
+    let curve = |soil: Soil| -> Vec<f64> {
+        let c = penetration_curve(diameter_m, lb, soil, d_over_diameter);
+        d_over_diameter.iter().map(|r| c.iter().find(|p| p.d_over_diameter == *r).map(|p| p.resistance_pa).unwrap_or(0.0)).collect()
+    };
+    let phi = so.friction_angle_deg;
+    if so.permeability_m_s >= 1e-6 {
+        let names = vec![format!("iso_phi_{phi}deg [Pa]"), format!("iso_phi_{}deg [Pa]", phi - 5.0)];
+        let cols = vec![
+            curve(Soil::Sand { phi_deg: phi, gamma_eff_n_m3: gamma_eff }),
+            curve(Soil::Sand { phi_deg: phi - 5.0, gamma_eff_n_m3: gamma_eff }),
+        ];
+        let how = format!(
+            "drained sand: q = 0.5 γ' B Nγ sγ dγ + p'0 Nq sq dq with φ = {phi}° and φ − 5° = {}°, γ' = {gamma_eff:.0} N/m³, \
+             D = {diameter_m} m, B the diameter in contact while the cone enters; resistance = q B²/D²",
+            phi - 5.0
+        );
+        Ok((names, cols, how))
+    } else {
+        let k0 = so.k0.unwrap_or(1.0 - phi.to_radians().sin());
+        let su = su_from_geostatic(so.cohesion_pa, so.cohesion_gradient_pa_m, phi, k0, gamma_eff);
+        let names = vec!["iso_clay [Pa]".to_string(), "su_at_depth [Pa]".to_string()];
+        let su_col = d_over_diameter.iter().map(|r| su.at(r * diameter_m)).collect();
+        let how = format!(
+            "undrained clay: q = su(d) Nc sc dc + γ' d, Nc = {NC}, sc = {SC}, dc = 1 + 0.2 d/B ≤ 1.5; \
+             su = c cos φ + sin φ (1 + 2K0)/3 γ' z = {:.0} Pa + {:.0} Pa/m · z (c = {} Pa, φ = {phi}°, K0 = {k0:.3}, \
+             γ' = {gamma_eff:.0} N/m³); resistance = q B²/D²",
+            su.at_mudline_pa, su.gradient_pa_m, so.cohesion_pa
+        );
+        Ok((names, vec![curve(Soil::Clay { su, gamma_eff_n_m3: gamma_eff }), su_col], how))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -181,6 +243,14 @@ mod tests {
         assert!((n_gamma(35.0) - 48.03).abs() < 0.01);
         assert!((nq(0.0) - 1.0).abs() < 1e-12);
         assert!(n_gamma(0.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn su_from_geostatic_by_hand() {
+        // c = 1 kPa, φ = 30°, K0 = 0.5, γ' = 6 kN/m³: su = 866 Pa + 0.5 · (2/3) · 6000 z = 866 + 2000 z
+        let su = su_from_geostatic(1000.0, 0.0, 30.0, 0.5, 6000.0);
+        assert!((su.at_mudline_pa - 866.0254).abs() < 1e-3);
+        assert!((su.gradient_pa_m - 2000.0).abs() < 1e-9);
     }
 
     #[test]

@@ -114,3 +114,28 @@ fn utube_level_difference_follows_darcy() {
     }
     assert!(ev.errors[0] <= 0.03, "U-tube error {:.4} over 0–40 s (tolerance 0.03): {}", ev.errors[0], ev.note);
 }
+
+/// Issue 3: 1-D consolidation in r–z reproduces the plane-strain analytic
+/// solution. The consolidation scene with the left wall as the axis
+/// (geometry axisymmetric: the column is a 20 m-radius cylinder under a
+/// disc-shaped plate; free-slip outer wall, so the flow is still 1-D), the same
+/// Terzaghi reference and the same 5 % of q, Δd = 1.0 m.
+#[test]
+fn consolidation_axisymmetric_within_5_percent() {
+    let mut scene = common::scene("consolidation.toml");
+    scene.simulation.spacing_m = 0.5;
+    scene.simulation.end_time_s = 8.0;
+    scene.simulation.geometry = mudline::scene::Geometry::Axisymmetric;
+    scene.domain.left = mudline::scene::WallKind::Axis;
+    // the same 15 kPa: the table's load [N/m] × 20 m becomes [N] × π (20 m)²
+    let mudline::scene::MotionSection::Load { table, .. } = &mut scene.bodies[0].motion else { panic!("plate not load driven") };
+    for row in table.iter_mut() {
+        row[1] *= std::f64::consts::PI * 400.0 / 20.0;
+    }
+    let interval = scene.output.series_interval_s;
+    let mut sim = Simulation::new(scene.clone()).unwrap();
+    let series = common::run_series(&mut sim, 8.0, interval);
+    let ev = common::evaluate("consolidation", &scene, &series);
+    eprintln!("consolidation r–z Δd = 0.5 m: errors {:?}; {}", ev.errors, ev.note);
+    assert!(ev.errors[0] <= 0.05, "r–z consolidation error at Δd = 0.5 m: {:.4} of q (tolerance 0.05): {}", ev.errors[0], ev.note);
+}

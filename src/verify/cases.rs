@@ -274,9 +274,6 @@ pub fn terzaghi_column(scene: &Scene) -> Result<(Column, f64), String> {
 /// strain scene: its load table [N/m] over the width where the plate overlaps
 /// the soil. Returns the history and the name of the body.
 pub fn plate_load_history(scene: &Scene) -> Result<(LoadHistory, String), String> {
-    if scene.simulation.geometry != crate::scene::Geometry::PlaneStrain {
-        return Err("the load plate reference is for plane strain scenes".into());
-    }
     let (body, table) = scene
         .bodies
         .iter()
@@ -291,11 +288,16 @@ pub fn plate_load_history(scene: &Scene) -> Result<(LoadHistory, String), String
     let (px0, px1) = points_m.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p[0]), b.max(p[0])));
     let soil = scene.soil.as_ref().ok_or("scene has no [soil]")?;
     let sx = soil.regions.first().and_then(|r| r.x_m).ok_or("soil.regions[0] must be a rectangle (x_m)")?;
-    let width = px1.min(sx[1]) - px0.max(sx[0]);
-    if width <= 0.0 {
+    let (x0, x1) = (px0.max(sx[0]), px1.min(sx[1]));
+    if x1 <= x0 {
         return Err(format!("body `{}` does not overlap the soil in x", body.name));
     }
-    let rows: Vec<[f64; 2]> = table.iter().map(|r| [r[0], r[1] / width]).collect();
+    // loaded area: width per metre in plane strain [m], annulus in r–z [m²]
+    let area = match scene.simulation.geometry {
+        crate::scene::Geometry::PlaneStrain => x1 - x0,
+        crate::scene::Geometry::Axisymmetric => std::f64::consts::PI * (x1 * x1 - x0 * x0),
+    };
+    let rows: Vec<[f64; 2]> = table.iter().map(|r| [r[0], r[1] / area]).collect();
     Ok((LoadHistory::from_table(&rows), body.name.clone()))
 }
 

@@ -24,7 +24,7 @@ use crate::grid::{CellGrid, CellIndex};
 use crate::neighbours::Neighbours;
 use crate::kernel::Wendland2D;
 use crate::particles::{Soil, Water};
-use crate::physics::darcy_drag::{drag_kick, volume_coefficient, DragVelocities};
+use crate::physics::darcy_drag::{drag_kick, volume_coefficient, DragRefine, DragVelocities};
 use crate::physics::drucker_prager::{moduli, DruckerPrager};
 use crate::physics::eos::Tait;
 use crate::physics::gradient_correction;
@@ -102,6 +102,8 @@ pub struct Config {
     pub max_steps: Option<u64>,
     /// Verlet skin of the neighbour lists [m].
     pub skin_m: f64,
+    /// Drag refinement: (largest velocity residual [m/s], most iterations); None: pair formula only.
+    pub drag_refine: Option<(f64, usize)>,
 }
 
 /// Wall time spent per stage [s], for reports.
@@ -142,6 +144,7 @@ struct Work {
     sscratch: Vec<SoilPoint>,
     dv: [Vec<f64>; 4],
     corr: Vec<[f64; 3]>,
+    drag: DragRefine,
 }
 
 pub struct Simulation {
@@ -243,6 +246,12 @@ impl Simulation {
             mirror,
             max_steps: s.max_steps,
             skin_m: skin,
+            drag_refine: match (&scene.soil, &scene.water) {
+                (Some(so), Some(_)) if so.drag_iterations > 0 => {
+                    Some((so.drag_tolerance * so.permeability_m_s, so.drag_iterations as usize))
+                }
+                _ => None,
+            },
         };
         let threads = s.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
         let pool = rayon::ThreadPoolBuilder::new()
@@ -942,6 +951,10 @@ impl Simulation {
             d3.resize(w.len(), 0.0);
             let v = DragVelocities { soil_vx: &s.vx, soil_vz: &s.vz, water_vx: &w.vx, water_vz: &w.vz };
             drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &self.state.nbr.sw, &self.state.nbr.ws);
+            if let Some((tol, iterations)) = self.cfg.drag_refine {
+                let (nb, refine) = (&self.state.nbr, &mut self.work.drag);
+                refine.solve(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, tol, iterations);
+            }
             (&mut s.vx, &mut s.vz).into_par_iter().zip((&*d0, &*d1)).with_min_len(2048).for_each(|((vx, vz), (a, b))| {
                 *vx += a;
                 *vz += b;
@@ -1131,6 +1144,12 @@ impl Simulation {
             self.rebuild()?;
             self.prepare()
         })
+    }
+    /// The last step's drag refinement: (iterations, largest velocity residual
+    /// before and after [m/s]); zeros when the scene does not refine.
+    pub fn drag_refine_stats(&self) -> (usize, f64, f64) {
+        let d = &self.work.drag;
+        (d.iterations, d.residual_start_m_s, d.residual_end_m_s)
     }
     /// Runs `f` on this simulation's thread pool.
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {

@@ -28,7 +28,7 @@
 mod common;
 
 use common::Lcg;
-use mudline::physics::darcy_drag::{drag_kick, DragVelocities};
+use mudline::physics::darcy_drag::{drag_kick, DragRefine, DragVelocities};
 use mudline::physics::points::{PointSet, SoilPoint, WaterPoint};
 use mudline::physics::soil_rates::soil_forces;
 use mudline::physics::water_rates::water_forces;
@@ -394,6 +394,69 @@ fn stiff_drag_impulses_conserve_momentum() {
 fn drag_impulses_conserve_momentum_axisymmetric() {
     drag(true, 1e-4);
     drag(true, 2e-7);
+}
+
+/// (d′) The conjugate-gradient refinement of the stiff drag (k = 2e-7 m/s,
+/// τ C/m ~ 1e4) on random velocities of both phases: it conserves momentum
+/// to round-off, reaches its velocity tolerance, and its result satisfies the
+/// backward-Euler system: the velocity change of each particle equals τ/m
+/// times its drag force at the new velocities, to the tolerance (checked
+/// against an independent pair sum below).
+#[test]
+fn refined_stiff_drag_conserves_momentum_and_solves_backward_euler() {
+    for axisymmetric in [false, true] {
+        let k = 2e-7;
+        let sim = randomised(Phases::Both, axisymmetric, k, 59);
+        let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+        let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+        let aw = water_pass(&sim, w, Some((s, sg)));
+        let as_ = soil_pass(&sim, s, Some((w, wg)));
+        let tau = 1e-3;
+        let mut rng = Lcg(11);
+        let (svx, svz): (Vec<f64>, Vec<f64>) = (0..s.pts.len()).map(|_| (rng.sym(1.0), rng.sym(1.0))).unzip();
+        let (wvx, wvz): (Vec<f64>, Vec<f64>) = (0..w.pts.len()).map(|_| (rng.sym(1.0), rng.sym(1.0))).unzip();
+        let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
+        let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
+        let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+        let nb = sim.neighbour_lists();
+        let ctx = sim.cfg.ctx();
+        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws);
+        let tol = 1e-6;
+        let mut refine = DragRefine::default();
+        refine.solve(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, tol, 2000);
+        eprintln!(
+            "refined drag (r–z {axisymmetric}): {} iterations, residual {:.2e} → {:.2e} m/s",
+            refine.iterations, refine.residual_start_m_s, refine.residual_end_m_s
+        );
+        assert!(refine.residual_end_m_s <= tol, "residual {:.3e} m/s after {} iterations", refine.residual_end_m_s, refine.iterations);
+        let (mut px, mut pz, mut abs) = (0.0, 0.0, 0.0);
+        for (k, p) in s.pts.iter().enumerate() {
+            (px, pz, abs) = (px + p.m * ds0[k], pz + p.m * ds1[k], abs + (p.m * ds0[k]).abs() + (p.m * ds1[k]).abs());
+        }
+        for (k, p) in w.pts.iter().enumerate() {
+            (px, pz, abs) = (px + p.m * dw0[k], pz + p.m * dw1[k], abs + (p.m * dw0[k]).abs() + (p.m * dw1[k]).abs());
+        }
+        check("refined stiff drag", (px, pz, abs), true);
+        // backward Euler, soil side: m_i Δv_i = τ Σ_a C_ia (v'_a − v'_i), pairs summed here from positions
+        let kern = ctx.kernel;
+        let mut worst: f64 = 0.0;
+        for (i, si) in s.pts.iter().enumerate() {
+            let (mut fx, mut fz) = (0.0, 0.0);
+            for (a, pa) in w.pts.iter().enumerate() {
+                let r2 = (si.x - pa.x).powi(2) + (si.z - pa.z).powi(2);
+                if r2 < kern.support_sq && pa.k_drag > 0.0 {
+                    let c = mudline::physics::darcy_drag::pair_coefficient(&ctx, si, pa, kern.w(r2.sqrt()));
+                    fx += c * ((wvx[a] + dw0[a]) - (svx[i] + ds0[i]));
+                    fz += c * ((wvz[a] + dw1[a]) - (svz[i] + ds1[i]));
+                }
+            }
+            let (ex, ez) = (ds0[i] - tau * fx / si.m, ds1[i] - tau * fz / si.m);
+            // the residual is measured after the Jacobi scaling m + τC_i, as the solver does
+            let scale = si.m / (si.m + tau * as_.drag[i]);
+            worst = worst.max(ex.abs().max(ez.abs()) * scale);
+        }
+        assert!(worst <= 10.0 * tol, "backward-Euler defect {worst:.3e} m/s (tolerance {:.1e})", 10.0 * tol);
+    }
 }
 
 /// (Σ F_x, Σ F_z, Σ |F|) of the forces m (a_step − a_pass) on one phase.

@@ -133,6 +133,203 @@ pub fn drag_kick(
     });
 }
 
+/// The pair formula above is exact for relative velocities that are uniform
+/// over a kernel, but damps a particle-scale mode only by a factor of about
+/// C_a/m_a / (C_i/m_i + C_a/m_a) per step, so under stiff drag a residual of
+/// order τ Δa survives where Darcy allows Δa m/C. [`DragRefine`] removes it:
+/// preconditioned conjugate gradients on the backward-Euler system
+///
+///   (M + τ L) v' = M v*,   (L v)_i = Σ_a C_ia (v_i − v_a),  (L v)_a = Σ_i C_ia (v_a − v_i),
+///
+/// started from the pair formula's result (smooth modes already exact),
+/// Jacobi-preconditioned by M + τ C, with the search directions projected so
+/// that Σ m Δv = 0 (momentum is conserved to round-off at every iteration, not
+/// only at convergence). L is symmetric because both sides of a pair compute
+/// C_ia bit-identically.
+#[derive(Clone, Debug, Default)]
+pub struct DragRefine {
+    // soil entries first, then water; two velocity components each
+    m: Vec<f64>,
+    d: Vec<f64>,
+    vx: Vec<f64>,
+    vz: Vec<f64>,
+    rx: Vec<f64>,
+    rz: Vec<f64>,
+    zx: Vec<f64>,
+    zz: Vec<f64>,
+    px: Vec<f64>,
+    pz: Vec<f64>,
+    qx: Vec<f64>,
+    qz: Vec<f64>,
+    /// Iterations of the last solve.
+    pub iterations: usize,
+    /// Largest |z| (preconditioned residual, m/s) at the start and at the end of the last solve.
+    pub residual_start_m_s: f64,
+    pub residual_end_m_s: f64,
+}
+
+/// y = L v (both components), L the drag Laplacian of the real soil–water pairs.
+#[allow(clippy::too_many_arguments)]
+fn drag_laplacian(
+    ctx: &Ctx,
+    soil: &PointSet<SoilPoint>,
+    water: &PointSet<WaterPoint>,
+    vx: &[f64],
+    vz: &[f64],
+    yx: &mut [f64],
+    yz: &mut [f64],
+    sw: &crate::neighbours::Neighbours,
+    ws: &crate::neighbours::Neighbours,
+) {
+    let k = ctx.kernel;
+    let r2max = k.support_sq;
+    let ns = soil.pts.len();
+    let (ysx, ywx) = yx.split_at_mut(ns);
+    let (ysz, ywz) = yz.split_at_mut(ns);
+    (ysx, ysz).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (ox, oz))| {
+        let s = &soil.pts[i];
+        let (mut ax, mut az) = (0.0, 0.0);
+        sw.each_real(i, &water.pts, s.x, s.z, r2max, |a, pa, _, _, r2| {
+            if pa.k_drag <= 0.0 {
+                return;
+            }
+            let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
+            ax += c * (vx[i] - vx[ns + a]);
+            az += c * (vz[i] - vz[ns + a]);
+        });
+        *ox = ax;
+        *oz = az;
+    });
+    (ywx, ywz).into_par_iter().enumerate().with_min_len(128).for_each(|(a, (ox, oz))| {
+        let pa = &water.pts[a];
+        let (mut ax, mut az) = (0.0, 0.0);
+        if pa.k_drag > 0.0 {
+            ws.each_real(a, &soil.pts, pa.x, pa.z, r2max, |i, s, _, _, r2| {
+                let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
+                ax += c * (vx[ns + a] - vx[i]);
+                az += c * (vz[ns + a] - vz[i]);
+            });
+        }
+        *ox = ax;
+        *oz = az;
+    });
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.par_iter().zip(b).with_min_len(4096).map(|(x, y)| x * y).sum()
+}
+
+fn max_abs(a: &[f64]) -> f64 {
+    a.par_iter().with_min_len(4096).map(|x| x.abs()).reduce(|| 0.0, f64::max)
+}
+
+impl DragRefine {
+    /// Refines the velocity changes `soil_dv`, `water_dv` of [`drag_kick`]
+    /// (velocities `v` already kicked by every other force) towards the
+    /// backward-Euler solution, until the preconditioned residual is below
+    /// `tol_m_s` or after `max_iterations`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(
+        &mut self,
+        ctx: &Ctx,
+        tau: f64,
+        soil: &PointSet<SoilPoint>,
+        water: &PointSet<WaterPoint>,
+        soil_drag_total: &[f64],
+        water_drag_total: &[f64],
+        v: &DragVelocities,
+        soil_dv: (&mut [f64], &mut [f64]),
+        water_dv: (&mut [f64], &mut [f64]),
+        sw: &crate::neighbours::Neighbours,
+        ws: &crate::neighbours::Neighbours,
+        tol_m_s: f64,
+        max_iterations: usize,
+    ) {
+        let (ns, nw) = (soil.pts.len(), water.pts.len());
+        let n = ns + nw;
+        for b in [&mut self.m, &mut self.d, &mut self.vx, &mut self.vz, &mut self.rx, &mut self.rz, &mut self.zx, &mut self.zz, &mut self.px, &mut self.pz, &mut self.qx, &mut self.qz] {
+            b.resize(n, 0.0);
+        }
+        for i in 0..ns {
+            self.m[i] = soil.pts[i].m;
+            self.d[i] = soil.pts[i].m + tau * soil_drag_total[i];
+            self.vx[i] = v.soil_vx[i] + soil_dv.0[i];
+            self.vz[i] = v.soil_vz[i] + soil_dv.1[i];
+        }
+        for a in 0..nw {
+            let m = water.pts[a].m;
+            self.m[ns + a] = m;
+            self.d[ns + a] = m + if water.pts[a].k_drag > 0.0 { tau * water_drag_total[a] } else { 0.0 };
+            self.vx[ns + a] = v.water_vx[a] + water_dv.0[a];
+            self.vz[ns + a] = v.water_vz[a] + water_dv.1[a];
+        }
+        let total_mass: f64 = self.m.iter().sum();
+        // r = M v* − (M + τL) v' = −M δ − τ L v'
+        drag_laplacian(ctx, soil, water, &self.vx, &self.vz, &mut self.qx, &mut self.qz, sw, ws);
+        for k in 0..n {
+            let (dx, dz) = if k < ns { (soil_dv.0[k], soil_dv.1[k]) } else { (water_dv.0[k - ns], water_dv.1[k - ns]) };
+            self.rx[k] = -self.m[k] * dx - tau * self.qx[k];
+            self.rz[k] = -self.m[k] * dz - tau * self.qz[k];
+        }
+        let precondition = |r: &[f64], z: &mut [f64], m: &[f64], d: &[f64]| {
+            z.par_iter_mut().zip(r).zip(d).with_min_len(4096).for_each(|((z, r), d)| *z = r / d);
+            // project out the momentum: Σ m z = 0
+            let mean = dot(m, z) / total_mass;
+            z.par_iter_mut().with_min_len(4096).for_each(|z| *z -= mean);
+        };
+        precondition(&self.rx, &mut self.zx, &self.m, &self.d);
+        precondition(&self.rz, &mut self.zz, &self.m, &self.d);
+        self.residual_start_m_s = max_abs(&self.zx).max(max_abs(&self.zz));
+        self.residual_end_m_s = self.residual_start_m_s;
+        self.iterations = 0;
+        if self.residual_start_m_s <= tol_m_s {
+            return;
+        }
+        self.px.copy_from_slice(&self.zx);
+        self.pz.copy_from_slice(&self.zz);
+        let (mut rzx, mut rzz) = (dot(&self.rx, &self.zx), dot(&self.rz, &self.zz));
+        while self.iterations < max_iterations {
+            self.iterations += 1;
+            // q = (M + τ L) p
+            drag_laplacian(ctx, soil, water, &self.px, &self.pz, &mut self.qx, &mut self.qz, sw, ws);
+            for k in 0..n {
+                self.qx[k] = self.m[k] * self.px[k] + tau * self.qx[k];
+                self.qz[k] = self.m[k] * self.pz[k] + tau * self.qz[k];
+            }
+            let (pqx, pqz) = (dot(&self.px, &self.qx), dot(&self.pz, &self.qz));
+            let ax = if pqx > 0.0 { rzx / pqx } else { 0.0 };
+            let az = if pqz > 0.0 { rzz / pqz } else { 0.0 };
+            for k in 0..n {
+                self.vx[k] += ax * self.px[k];
+                self.vz[k] += az * self.pz[k];
+                self.rx[k] -= ax * self.qx[k];
+                self.rz[k] -= az * self.qz[k];
+            }
+            precondition(&self.rx, &mut self.zx, &self.m, &self.d);
+            precondition(&self.rz, &mut self.zz, &self.m, &self.d);
+            self.residual_end_m_s = max_abs(&self.zx).max(max_abs(&self.zz));
+            if self.residual_end_m_s <= tol_m_s {
+                break;
+            }
+            let (nx, nz) = (dot(&self.rx, &self.zx), dot(&self.rz, &self.zz));
+            let (bx, bz) = (if rzx > 0.0 { nx / rzx } else { 0.0 }, if rzz > 0.0 { nz / rzz } else { 0.0 });
+            (rzx, rzz) = (nx, nz);
+            for k in 0..n {
+                self.px[k] = self.zx[k] + bx * self.px[k];
+                self.pz[k] = self.zz[k] + bz * self.pz[k];
+            }
+        }
+        for i in 0..ns {
+            soil_dv.0[i] = self.vx[i] - v.soil_vx[i];
+            soil_dv.1[i] = self.vz[i] - v.soil_vz[i];
+        }
+        for a in 0..nw {
+            water_dv.0[a] = self.vx[ns + a] - v.water_vx[a];
+            water_dv.1[a] = self.vz[ns + a] - v.water_vz[a];
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

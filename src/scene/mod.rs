@@ -262,6 +262,15 @@ pub struct SoilSection {
     /// Earth pressure at rest; default 1 − sin φ.
     #[serde(default)]
     pub k0: Option<f64>,
+    /// Largest number of conjugate-gradient iterations that refine the
+    /// semi-implicit drag towards backward Euler each step (0: the pair formula
+    /// alone, exact only for relative velocities uniform over a kernel).
+    #[serde(default = "default_drag_iterations")]
+    pub drag_iterations: u32,
+    /// The refinement stops when the largest velocity residual is below this
+    /// fraction of k (the Darcy seepage speed at unit hydraulic gradient) [-].
+    #[serde(default = "default_drag_tolerance")]
+    pub drag_tolerance: f64,
     /// Artificial viscosity αΠ.
     #[serde(default = "default_soil_av")]
     pub artificial_viscosity: f64,
@@ -269,6 +278,14 @@ pub struct SoilSection {
     #[serde(default = "default_soil_av_beta")]
     pub artificial_viscosity_beta: f64,
     pub regions: Vec<Region>,
+}
+
+fn default_drag_iterations() -> u32 {
+    0
+}
+
+fn default_drag_tolerance() -> f64 {
+    0.01
 }
 
 fn default_soil_av() -> f64 {

@@ -199,6 +199,8 @@ impl Scene {
             if let Some(k0) = so.k0 {
                 range("soil.k0", k0, 0.0, true, 3.0, true)?;
             }
+            range("soil.drag_iterations", so.drag_iterations as f64, 0.0, true, 1000.0, true)?;
+            range("soil.drag_tolerance", so.drag_tolerance, 0.0, false, 1.0, true)?;
             non_negative("soil.artificial_viscosity", so.artificial_viscosity)?;
             non_negative("soil.artificial_viscosity_beta", so.artificial_viscosity_beta)?;
             if so.regions.is_empty() {

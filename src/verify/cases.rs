@@ -18,6 +18,21 @@ use crate::reference::{darcy, martin_moyce};
 use crate::reference::terzaghi::{Column, LoadHistory};
 use crate::scene::{MotionSection, ProbeKind, Scene, ShapeSection};
 
+const CONSOLIDATION_MEASURES: &[Measure] = &[
+    Measure {
+        name: "max over t = 0.5, 2, 8 s of |u_sph − u_Terzaghi| / q at excess_pore_pressure_base, \
+               for the plate stress the run applied",
+        tolerance: 0.05,
+    },
+    Measure { name: "the same for the target load table (servo lag included)", tolerance: 0.05 },
+];
+
+const CONSOLIDATION_SOURCE: &str = "Terzaghi (1943) series with the Biot storage of compressible water, \
+     cv = k / (γw (1/M + n/Kf)), p0 = q / (1 + n M / Kf), Duhamel superposition \
+     (src/reference/terzaghi.rs) of the plate stress the run recorded (probe \
+     plate_stress, piecewise linear between rows) and, second measure, of the \
+     plate's target load table; M, n, k, Kf = ρ0 cf² and H from the scene.";
+
 /// Every case `mudline verify` knows, in report order.
 pub fn registry() -> Vec<Case> {
     vec![
@@ -29,6 +44,7 @@ pub fn registry() -> Vec<Case> {
             spacings_m: &[0.04, 0.02, 0.01],
             // T = 2.5 is t = 0.564 s for a = 1 m; a little margin for interpolation.
             end_time_s: Some(0.6),
+            modify: None,
             measures: &[Measure { name: "max |Z_sph − Z_ref| / Z_ref over reference points with T ≤ 2.5", tolerance: 0.05 }],
             reference_source: "Martin & Moyce (1952), Phil. Trans. R. Soc. A 244, 312–324, Tables 2 and 6 \
                                (n² = 2, a = 2.25 in), transcribed in TormodLandet/Ocellaris \
@@ -44,6 +60,7 @@ pub fn registry() -> Vec<Case> {
             scene_file: "hydrostatic.toml",
             spacings_m: &[0.2, 0.1, 0.05],
             end_time_s: None,
+            modify: None,
             measures: &[
                 Measure { name: "max over t of |p − ρ g (L − z)| / (ρ g (L − z)) at pore_pressure_base", tolerance: 0.01 },
                 Measure {
@@ -64,22 +81,26 @@ pub fn registry() -> Vec<Case> {
             scene_file: "consolidation.toml",
             spacings_m: &[1.0, 0.5, 0.25],
             end_time_s: None,
-            measures: &[
-                Measure {
-                    name: "max over t = 0.5, 2, 8 s of |u_sph − u_Terzaghi| / q at excess_pore_pressure_base, \
-                           for the plate stress the run applied",
-                    tolerance: 0.05,
-                },
-                Measure {
-                    name: "the same for the target load table (servo lag included)",
-                    tolerance: 0.05,
-                },
-            ],
-            reference_source: "Terzaghi (1943) series with the Biot storage of compressible water, \
-                               cv = k / (γw (1/M + n/Kf)), p0 = q / (1 + n M / Kf), Duhamel superposition \
-                               (src/reference/terzaghi.rs) of the plate stress the run recorded (probe \
-                               plate_stress, piecewise linear between rows) and, second measure, of the \
-                               plate's target load table; M, n, k, Kf = ρ0 cf² and H from the scene.",
+            modify: None,
+            measures: CONSOLIDATION_MEASURES,
+            reference_source: CONSOLIDATION_SOURCE,
+            evaluate: consolidation,
+        },
+        Case {
+            name: "consolidation_stiff_water",
+            description: "The consolidation column with stiffer pore water, cf = 300 m/s (Kf = 90 MPa instead of \
+                          9.5 MPa): nearly incompressible water, the paper's reading (undrained start p0 ≈ q), \
+                          against the same Terzaghi solution for this Kf.",
+            scene_file: "consolidation.toml",
+            spacings_m: &[1.0, 0.5, 0.25],
+            end_time_s: None,
+            modify: Some(|s: &mut Scene| {
+                if let Some(w) = s.water.as_mut() {
+                    w.sound_speed_m_s = 300.0;
+                }
+            }),
+            measures: CONSOLIDATION_MEASURES,
+            reference_source: CONSOLIDATION_SOURCE,
             evaluate: consolidation,
         },
         Case {
@@ -91,6 +112,7 @@ pub fn registry() -> Vec<Case> {
             scene_file: "utube.toml",
             spacings_m: &[0.2, 0.1, 0.05],
             end_time_s: None,
+            modify: None,
             measures: &[Measure { name: "max over 0–200 s of |δZ/δZ0 − exp(−2kt/L)| at level_difference", tolerance: 0.03 }],
             reference_source: "Darcy's law, δZ = δZ0 exp(−2k(t − t0)/L) (Wu et al. 2018, Eq. 51; \
                                src/reference/darcy.rs); δZ0 = the run's level difference at t = 0.",

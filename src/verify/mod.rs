@@ -67,6 +67,8 @@ pub struct Case {
     pub spacings_m: &'static [f64],
     /// End time override [s] (None: the scene's).
     pub end_time_s: Option<f64>,
+    /// A change to the scene before it runs (a variant of a scene file), stated in `description`.
+    pub modify: Option<fn(&mut Scene)>,
     /// The error measures (verify.csv has one row per run and measure).
     pub measures: &'static [Measure],
     /// Where the reference comes from (for the report).
@@ -214,6 +216,9 @@ fn run_case(case: &Case, scene_path: &Path, dd: f64, out_dir: &Path) -> RunResul
     scene.simulation.spacing_m = dd;
     if let Some(t) = case.end_time_s {
         scene.simulation.end_time_s = t;
+    }
+    if let Some(f) = case.modify {
+        f(&mut scene);
     }
     let mut sim = match crate::Simulation::new(scene.clone()) {
         Ok(s) => s,

@@ -162,8 +162,8 @@ def main():
                 isos = [f"{np.interp(target, iso_dd, curve[c]) / 1e3:.0f}" for c in curve if c.startswith("iso")] \
                     if "resistance" in q else ["–"]
                 table.append(f"| {kind} | {dd} | {n} | {steps} | {wall:.0f} | {q} | {v / 1e3:.0f} | "
-                             f"{paper / 1e3 if paper else float('nan'):.0f} | "
-                             f"{v / paper if paper else float('nan'):.2f} | {' / '.join(isos)} |")
+                             f"{f'{paper / 1e3:.0f}' if paper else '–'} | "
+                             f"{f'{v / paper:.2f}' if paper else '–'} | {' / '.join(isos)} |")
         # field pictures at the finest resolution
         dd, d = runs[-1]
         s = series[dd]

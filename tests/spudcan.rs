@@ -46,6 +46,19 @@ fn sand_scene() -> Scene {
     scene
 }
 
+/// Permeability of the drained sand of the load-control test [m/s]: 100× the
+/// scene's. At the scene's k = 1e-5 m/s the sand is partially drained at
+/// 0.2 m/s (dilatant suction of −20…−45 kPa around the spudcan, docs/spudcan.md),
+/// so its resistance depends on the rate and a constant load makes it creep as
+/// the suction dissipates; drained, the load–penetration curve is rate-free.
+const DRAINED_K_M_S: f64 = 1e-3;
+
+fn drained_sand_scene() -> Scene {
+    let mut scene = sand_scene();
+    scene.soil.as_mut().unwrap().permeability_m_s = DRAINED_K_M_S;
+    scene
+}
+
 /// Particle masses by id, as bit patterns: (water, soil).
 fn masses(sim: &Simulation) -> (HashMap<u32, u64>, HashMap<u32, u64>) {
     let w = sim.state.water.as_ref().unwrap();
@@ -93,8 +106,18 @@ struct VelocityRun {
 
 fn sand_velocity_run() -> &'static VelocityRun {
     static RUN: OnceLock<VelocityRun> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let mut sim = Simulation::new(sand_scene()).unwrap();
+    RUN.get_or_init(|| velocity_run(sand_scene()))
+}
+
+fn drained_sand_velocity_run() -> &'static VelocityRun {
+    static RUN: OnceLock<VelocityRun> = OnceLock::new();
+    RUN.get_or_init(|| velocity_run(drained_sand_scene()))
+}
+
+fn velocity_run(scene: Scene) -> VelocityRun {
+    {
+        let k_m_s = scene.soil.as_ref().unwrap().permeability_m_s;
+        let mut sim = Simulation::new(scene).unwrap();
         let masses_before = masses(&sim);
         let t0 = std::time::Instant::now();
         let mut curve = Vec::new();
@@ -114,7 +137,7 @@ fn sand_velocity_run() -> &'static VelocityRun {
             }
         }
         eprintln!(
-            "sand Δd = {SAND_DD} m: {} particles, {} steps to t = {:.2} s (d/D = {:.3}), {:.1} s wall",
+            "sand Δd = {SAND_DD} m, k = {k_m_s:e} m/s: {} particles, {} steps to t = {:.2} s (d/D = {:.3}), {:.1} s wall",
             sim.particle_count(),
             sim.steps(),
             sim.time_s(),
@@ -122,7 +145,7 @@ fn sand_velocity_run() -> &'static VelocityRun {
             t0.elapsed().as_secs_f64()
         );
         VelocityRun { curve, inside: found, masses_before, masses_after: masses(&sim) }
-    })
+    }
 }
 
 /// Mean of the resistance samples with d/D in [lo, hi).
@@ -209,20 +232,26 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// within Δd/2 = 0.25 m: the contact distance d0 = Δd/2 is the resolution of
 /// the contact surface, finer differences are not resolved at this spacing.
 ///
-/// Measured: it does not settle. Once the resistance nears the load the
-/// spudcan slows to ~0.1 m/s and keeps going with the resistance ~3 % below
-/// the load (the rest carried by the damping): a diagnostic 26 s run (not
-/// kept) reached d = 3.27 m (d/D = 0.55) still at 0.06 m/s. A velocity run at
-/// 0.1 m/s (not kept) gave 2.2e7 N at d/D = 0.2 against 2.75e7 N at 0.2 m/s:
-/// at this resolution the resistance depends on the rate, so no speed-free
-/// load–penetration curve exists for load control to settle on.
+/// The sand here is drained (k = 100× the scene's, [`DRAINED_K_M_S`]), so that
+/// partial drainage cannot make the resistance rate dependent.
+///
+/// Measured: it does not settle. At the scene's k (an earlier version of this
+/// test) the spudcan slowed to ~0.1 m/s near the load and kept going with the
+/// resistance ~3 % below it (a 26 s run reached d/D = 0.55 still at 0.06 m/s;
+/// a velocity run at 0.1 m/s gave 2.2e7 N at d/D = 0.2 against 2.75e7 N at
+/// 0.2 m/s). Drained (this version, Δd = 0.5 m): the load is 2.345e7 N (curve
+/// at d = 1.20 m); the spudcan reaches it at 0.2 m/s, slows to 0.11–0.15 m/s and
+/// after 11.1 s is at d = 1.49 m with the resistance 2.24e7 N, 4.5 % below the
+/// load (the damping carries the rest), still rising only slowly with depth. So
+/// the resistance depends on the rate even without pore-pressure effects; the
+/// cause (contact layer, artificial viscosity, stress-rate integration) is open.
 #[test]
-#[ignore = "misses target: under the constant load 2.75e7 N (velocity curve at d/D = 0.2, d = 1.20 m) the spudcan \
-            has not settled after 11 s: d = 1.44 m, still 0.09 m/s (tol: settled, |Δd| ≤ 0.25 m); the resistance \
-            is rate dependent (0.1 m/s gives 2.2e7 N at d/D = 0.2)"]
+#[ignore = "misses target: drained sand (k = 1e-3 m/s), constant load 2.345e7 N (velocity curve at d/D = 0.2, \
+            d = 1.20 m): not settled after 11.1 s, d = 1.49 m, still 0.12–0.15 m/s, resistance 2.24e7 N \
+            (tol: settled, |Δd| ≤ 0.25 m); the resistance is rate dependent"]
 fn sand_load_control_settles_on_the_velocity_curve() {
-    let run = sand_velocity_run();
-    let scene = sand_scene();
+    let run = drained_sand_velocity_run();
+    let scene = drained_sand_scene();
     let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
     // the load where the curve crosses d/D = 0.2
     let target = 0.2;
@@ -234,7 +263,7 @@ fn sand_load_control_settles_on_the_velocity_curve() {
     let (a, b) = (run.curve[j - 1], run.curve[j]);
     let d_curve = (a.0 + (b.0 - a.0) * (load - a.2) / (b.2 - a.2)) * diameter_m;
 
-    let mut scene = sand_scene();
+    let mut scene = drained_sand_scene();
     let e = scene.soil.as_ref().unwrap().youngs_modulus_pa;
     let mass = 1.0e5;
     scene.bodies[0].motion = MotionSection::Load {

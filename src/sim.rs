@@ -219,6 +219,16 @@ impl Simulation {
             ap_exponent: kernel.w(0.0) / kernel.w(dd),
             inv_w_dd: 1.0 / kernel.w(dd),
             reference_level: w.reference_level_m,
+            packing_relax: w.packing_relaxation,
+            lattice_coverage: {
+                let mut c = 0.0;
+                for i in -4i32..=4 {
+                    for j in -4i32..=4 {
+                        c += dd * dd * kernel.w(dd * ((i * i + j * j) as f64).sqrt());
+                    }
+                }
+                c
+            },
         });
         let soil = scene.soil.as_ref().map(|so| SoilParams {
             grain_density: so.grain_density_kg_m3,
@@ -976,7 +986,7 @@ impl Simulation {
             (&mut self.state.water, &self.cfg.water, &mut self.work.water_pts, &mut self.work.water_ghost)
         {
             refresh_velocities(&mut pts.pts, &mut ghost.pts, &w.vx, &w.vz, &self.cfg.walls.mirrors);
-            water_continuity(&ctx, wp, pts, ghost, &mut w.drho, &mut w.kgc, &self.state.nbr.ww);
+            water_continuity(&ctx, wp, pts, ghost, &mut w.drho, &mut w.kgc, &self.state.nbr.ww, wp.packing_relax / dt);
             (&mut w.rho, &w.drho).into_par_iter().with_min_len(2048).for_each(|(r, d)| *r += dt * d);
         }
         if let (Some(s), Some(sp), Some(pts), Some(ghost)) =

@@ -139,3 +139,42 @@ fn consolidation_axisymmetric_within_5_percent() {
     eprintln!("consolidation r–z Δd = 0.5 m: errors {:?}; {}", ev.errors, ev.note);
     assert!(ev.errors[0] <= 0.05, "r–z consolidation error at Δd = 0.5 m: {:.4} of q (tolerance 0.05): {}", ev.errors[0], ev.note);
 }
+
+/// The U-tube with equal levels (2.675 m in both arms, the scene's mean),
+/// Δd = 0.1 m, 30 s: at rest, so both free surfaces must stay put. With the
+/// continuity density alone the water slowly over-packs (measured: kernel
+/// coverage Σ A W from the lattice's 1.018 to 1.095 and both levels 0.13 m
+/// lower after 50 s); `water.packing_relaxation` = 0.01 ties the density to
+/// the packing (measured: levels within ±0.012 m over 50 s). Asserted: with
+/// the relaxation both levels stay within 0.03 m (a third of Δd: the level
+/// probe is the top particle, which jitters by a fraction of a spacing) of
+/// their start, and without it the drift is larger than that — the test
+/// would notice if the relaxation stopped doing anything.
+#[test]
+fn utube_at_rest_keeps_its_levels_with_packing_relaxation() {
+    let text = std::fs::read_to_string(common::scene_path("utube.toml")).unwrap();
+    let rest = text
+        .replace("[1.0, 3.35], [0.0, 3.35]]\nhydrostatic_level_m = 3.35", "[1.0, 2.675], [0.0, 2.675]]\nhydrostatic_level_m = 2.675")
+        .replace("hydrostatic_level_m = [[1.5, 3.35], [2.5, 2.0]]", "hydrostatic_level_m = 2.675")
+        .replace("[4.0, 2.0], [3.0, 2.0], [3.0, 1.0], [2.5, 1.0]]\nhydrostatic_level_m = 2.0", "[4.0, 2.675], [3.0, 2.675], [3.0, 1.0], [2.5, 1.0]]\nhydrostatic_level_m = 2.675");
+    assert_ne!(rest, text);
+    let drift = |relax: f64| {
+        let mut scene = mudline::Scene::from_toml(&rest).unwrap();
+        scene.simulation.spacing_m = 0.1;
+        scene.water.as_mut().unwrap().packing_relaxation = relax;
+        let mut sim = Simulation::new(scene).unwrap();
+        let level = |sim: &Simulation| [mudline::probes::surface_level(sim, 0.5), mudline::probes::surface_level(sim, 3.5)];
+        let l0 = level(&sim);
+        let mut worst: f64 = 0.0;
+        for k in 1..=30 {
+            sim.advance_to(k as f64).unwrap();
+            let l = level(&sim);
+            worst = worst.max((l[0] - l0[0]).abs()).max((l[1] - l0[1]).abs());
+        }
+        worst
+    };
+    let (with, without) = (drift(0.01), drift(0.0));
+    eprintln!("U-tube at rest, 30 s: level drift {with:.4} m with packing relaxation 0.01, {without:.4} m without");
+    assert!(with <= 0.03, "levels moved {with:.4} m with packing relaxation (tolerance 0.03 m)");
+    assert!(without > 0.03, "without the relaxation the levels moved only {without:.4} m: the test no longer shows the drift");
+}

@@ -315,6 +315,9 @@ pub struct WaterParams {
     pub inv_w_dd: f64,
     /// Still-water level for excess pore pressure [m].
     pub reference_level: f64,
+    /// Packing relaxation per step (0 = off) and the square-lattice coverage C0 = Σ Δd² W.
+    pub packing_relax: f64,
+    pub lattice_coverage: f64,
 }
 
 /// Parameters of the soil phase.

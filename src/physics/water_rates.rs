@@ -154,11 +154,13 @@ pub fn water_continuity(
     drho: &mut [f64],
     kgc: &mut [[f64; 3]],
     ww: &Neighbours,
+    relax_per_s: f64,
 ) {
     let k = ctx.kernel;
     let r2max = k.support_sq;
     let h = k.h;
     let eta2 = 0.01 * h * h;
+    let c0_cov = wp.lattice_coverage;
     let c0 = wp.tait.c0;
     let delta_hc = wp.delta * h * c0;
     let axi = ctx.axisymmetric;
@@ -166,9 +168,13 @@ pub fn water_continuity(
         let pa = &water.pts[a];
         let mut deta = 0.0;
         let mut lap = 0.0;
+        let mut cov = 0.0;
         let mut l = [0.0; 3];
         let mut pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| {
             let f = k.grad_factor(r2.sqrt());
+            if relax_per_s > 0.0 {
+                cov += pb.area * k.w(r2.sqrt());
+            }
             let ml = -pb.area * f;
             l[0] += ml * dx * dx;
             l[1] += ml * dx * dz;
@@ -189,6 +195,13 @@ pub fn water_continuity(
         };
         ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| pair(pb, dx, dz, r2));
         let mut d = pa.rho * deta + pa.n * delta_hc * lap;
+        if relax_per_s > 0.0 {
+            // (the list holds the particle itself) relax towards the packing
+            // density where the support is full (ramped off between 0.97 and
+            // 0.90 C0: free surfaces)
+            let full = ((cov / c0_cov - 0.90) / 0.07).clamp(0.0, 1.0);
+            d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
+        }
         if axi {
             d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
         }

@@ -196,6 +196,13 @@ pub struct WaterSection {
     /// δ of the δ-SPH density diffusion (0 switches it off).
     #[serde(default = "default_delta")]
     pub delta_sph: f64,
+    /// Fraction per step by which each density relaxes towards the value its
+    /// neighbours' packing implies, ρ Σ_b A_b W_ab / C0 (C0 the coverage of the
+    /// initial square lattice), where the kernel support is full. The
+    /// continuity density does not see particles drifting closer together
+    /// (measured: +9.5 % over-packing in 50 s of a U-tube at rest); 0 = off.
+    #[serde(default)]
+    pub packing_relaxation: f64,
     /// Artificial viscosity αΠ.
     #[serde(default = "default_water_av")]
     pub artificial_viscosity: f64,

@@ -173,6 +173,7 @@ impl Scene {
             positive("water.sound_speed_m_s", w.sound_speed_m_s)?;
             non_negative("water.viscosity_pa_s", w.viscosity_pa_s)?;
             range("water.delta_sph", w.delta_sph, 0.0, true, 1.0, true)?;
+            range("water.packing_relaxation", w.packing_relaxation, 0.0, true, 0.5, true)?;
             non_negative("water.artificial_viscosity", w.artificial_viscosity)?;
             non_negative("water.artificial_viscosity_beta", w.artificial_viscosity_beta)?;
             range("water.artificial_pressure", w.artificial_pressure, 0.0, true, 1.0, true)?;

@@ -102,8 +102,8 @@ fn consolidation_against_target_load_within_5_percent() {
 
 /// U-tube seepage against Darcy over 0–40 s, 0.03.
 #[test]
-#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.122 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
-            t = 18 s"]
+#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.088 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
+            t = 6 s"]
 fn utube_level_difference_follows_darcy() {
     let (ev, _, _) = run_case("utube", "utube.toml", 0.1, 40.0);
     let scene = common::scene("utube.toml");
@@ -142,10 +142,11 @@ fn consolidation_axisymmetric_within_5_percent() {
 
 /// The U-tube with equal levels (2.675 m in both arms, the scene's mean),
 /// Δd = 0.1 m, 30 s: at rest, so both free surfaces must stay put. With the
-/// continuity density alone the water slowly over-packs (measured: kernel
-/// coverage Σ A W from the lattice's 1.018 to 1.095 and both levels 0.13 m
-/// lower after 50 s); `water.packing_relaxation` = 0.01 ties the density to
-/// the packing (measured: levels within ±0.012 m over 50 s). Asserted: with
+/// continuity density alone the water slowly over-packs (measured before the
+/// soil row under the roof was kept: kernel coverage Σ A W from the lattice's
+/// 1.018 to 1.095 and both levels 0.13 m lower after 50 s; now 0.26 m in 30 s);
+/// `water.packing_relaxation` = 0.01 ties the density to the packing
+/// (measured: levels within 0.021 m over 30 s). Asserted: with
 /// the relaxation both levels stay within 0.03 m (a third of Δd: the level
 /// probe is the top particle, which jitters by a fraction of a spacing) of
 /// their start, and without it the drift is larger than that — the test

@@ -77,9 +77,14 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
             (crate::sim::body_polygon(&b.shape, axi), b.contacts_soil, b.contacts_water, d0, d0_water)
         })
         .collect();
+    // A site exactly d0 from a face (a face on the lattice's half-spacing, the
+    // common case) is kept whatever the rounding: dropping it dropped the soil
+    // row under the U-tube's roof while its pore water stayed, a free-water
+    // bypass over the block.
+    let tol = 1e-9 * dd;
     let clear = |x: f64, z: f64, water: bool| {
         shapes.iter().filter(|(_, s, w, _, _)| if water { *w } else { *s }).all(|(p, _, _, d0, d0w)| match p.signed_distance(x, z) {
-            Some((sd, _)) => sd >= if water { *d0w } else { *d0 },
+            Some((sd, _)) => sd >= if water { *d0w } else { *d0 } - tol,
             None => !p.contains(x, z),
         })
     };

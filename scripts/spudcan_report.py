@@ -168,6 +168,7 @@ def main():
         dd, d = runs[-1]
         s = series[dd]
         snaps = snapshots(d, "water")
+        diameter = tomllib.loads(SCENES[kind].read_text())["bodies"][0]["shape"]["diameter_m"]
         for target in ([0.4] if kind == "sand" else [0.4, 0.8]) + ([0.67] if kind == "sand" else []):
             t_at = np.interp(target, s["penetration_over_diameter"], s["time"])
             t, f = min(snaps, key=lambda p: abs(p[0] - t_at))
@@ -175,7 +176,6 @@ def main():
             v = read_vtu(f)
             p = v["points"]
             zc = 2 if np.ptp(p[:, 1]) == 0.0 else 1  # (r, 0, z) or (r, z, 0)
-            diameter = tomllib.loads(SCENES[kind].read_text())["bodies"][0]["shape"]["diameter_m"]
             keep = p[:, 0] <= 1.5 * diameter
             p, u = p[keep][:, [0, zc]], v["excess_pore_pressure_Pa"][keep] / 1e3
             fig, ax = plt.subplots(figsize=(8, 5))

@@ -115,37 +115,35 @@ fn drained_sand_velocity_run() -> &'static VelocityRun {
 }
 
 fn velocity_run(scene: Scene) -> VelocityRun {
-    {
-        let k_m_s = scene.soil.as_ref().unwrap().permeability_m_s;
-        let mut sim = Simulation::new(scene).unwrap();
-        let masses_before = masses(&sim);
-        let t0 = std::time::Instant::now();
-        let mut curve = Vec::new();
-        let mut found = Vec::new();
-        let mut k = 1;
-        while sim.time_s() < SAND_END_S - 1e-9 {
-            sim.advance_to((0.1 * k as f64).min(SAND_END_S)).unwrap_or_else(|e| panic!("sand run stopped: {e}"));
-            k += 1;
-            let d = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::PenetrationOverDiameter);
-            let r = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::Resistance);
-            let f = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::ResistanceForce);
-            curve.push((d, r, f));
-            for (p, id, x, z) in inside(&sim) {
-                if found.len() < 10 {
-                    found.push((sim.time_s(), p, id, x, z));
-                }
+    let k_m_s = scene.soil.as_ref().unwrap().permeability_m_s;
+    let mut sim = Simulation::new(scene).unwrap();
+    let masses_before = masses(&sim);
+    let t0 = std::time::Instant::now();
+    let mut curve = Vec::new();
+    let mut found = Vec::new();
+    let mut k = 1;
+    while sim.time_s() < SAND_END_S - 1e-9 {
+        sim.advance_to((0.1 * k as f64).min(SAND_END_S)).unwrap_or_else(|e| panic!("sand run stopped: {e}"));
+        k += 1;
+        let d = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::PenetrationOverDiameter);
+        let r = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::Resistance);
+        let f = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::ResistanceForce);
+        curve.push((d, r, f));
+        for (p, id, x, z) in inside(&sim) {
+            if found.len() < 10 {
+                found.push((sim.time_s(), p, id, x, z));
             }
         }
-        eprintln!(
-            "sand Δd = {SAND_DD} m, k = {k_m_s:e} m/s: {} particles, {} steps to t = {:.2} s (d/D = {:.3}), {:.1} s wall",
-            sim.particle_count(),
-            sim.steps(),
-            sim.time_s(),
-            curve.last().unwrap().0,
-            t0.elapsed().as_secs_f64()
-        );
-        VelocityRun { curve, inside: found, masses_before, masses_after: masses(&sim) }
     }
+    eprintln!(
+        "sand Δd = {SAND_DD} m, k = {k_m_s:e} m/s: {} particles, {} steps to t = {:.2} s (d/D = {:.3}), {:.1} s wall",
+        sim.particle_count(),
+        sim.steps(),
+        sim.time_s(),
+        curve.last().unwrap().0,
+        t0.elapsed().as_secs_f64()
+    );
+    VelocityRun { curve, inside: found, masses_before, masses_after: masses(&sim) }
 }
 
 /// Mean of the resistance samples with d/D in [lo, hi).

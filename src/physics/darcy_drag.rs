@@ -79,6 +79,45 @@ pub struct DragVelocities<'a> {
     pub water_vz: &'a [f64],
 }
 
+/// Calls f(a, water point, C_ia) for every real water neighbour a of soil
+/// particle i that takes drag. With [`water_pairs`] the one definition of the
+/// drag pairs, shared by the kick and the refinement's Laplacian.
+#[inline(always)]
+fn soil_pairs(
+    ctx: &Ctx,
+    soil: &PointSet<SoilPoint>,
+    water: &PointSet<WaterPoint>,
+    sw: &crate::neighbours::Neighbours,
+    i: usize,
+    mut f: impl FnMut(usize, &WaterPoint, f64),
+) {
+    let k = ctx.kernel;
+    let s = &soil.pts[i];
+    sw.each_real(i, &water.pts, s.x, s.z, k.support_sq, |a, pa, _, _, r2| {
+        if pa.k_drag > 0.0 {
+            f(a, pa, pair_coefficient(ctx, s, pa, k.w(r2.sqrt())));
+        }
+    });
+}
+
+/// Calls f(i, soil point, C_ia) for every real soil neighbour i of water
+/// particle a, if a takes drag.
+#[inline(always)]
+fn water_pairs(
+    ctx: &Ctx,
+    soil: &PointSet<SoilPoint>,
+    water: &PointSet<WaterPoint>,
+    ws: &crate::neighbours::Neighbours,
+    a: usize,
+    mut f: impl FnMut(usize, &SoilPoint, f64),
+) {
+    let k = ctx.kernel;
+    let pa = &water.pts[a];
+    if pa.k_drag > 0.0 {
+        ws.each_real(a, &soil.pts, pa.x, pa.z, k.support_sq, |i, s, _, _, r2| f(i, s, pair_coefficient(ctx, s, pa, k.w(r2.sqrt()))));
+    }
+}
+
 /// Velocity changes of one semi-implicit drag update over τ, gathered pair by
 /// pair from both sides (real particles only; ghosts exchange no drag).
 #[allow(clippy::too_many_arguments)]
@@ -95,17 +134,11 @@ pub fn drag_kick(
     sw: &crate::neighbours::Neighbours,
     ws: &crate::neighbours::Neighbours,
 ) {
-    let k = ctx.kernel;
-    let r2max = k.support_sq;
     (soil_dv.0, soil_dv.1).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (dvx, dvz))| {
         let s = &soil.pts[i];
         let rate_s = soil_drag_total[i] / s.m;
         let (mut jx, mut jz) = (0.0, 0.0);
-        sw.each_real(i, &water.pts, s.x, s.z, r2max, |a, pa, _, _, r2| {
-            if pa.k_drag <= 0.0 {
-                return;
-            }
-            let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
+        soil_pairs(ctx, soil, water, sw, i, |a, pa, c| {
             let rate_a = water_drag_total[a] / pa.m;
             jx += pair_impulse(c, tau, v.water_vx[a] - v.soil_vx[i], rate_s, rate_a);
             jz += pair_impulse(c, tau, v.water_vz[a] - v.soil_vz[i], rate_s, rate_a);
@@ -122,8 +155,7 @@ pub fn drag_kick(
         }
         let rate_a = water_drag_total[a] / pa.m;
         let (mut jx, mut jz) = (0.0, 0.0);
-        ws.each_real(a, &soil.pts, pa.x, pa.z, r2max, |i, s, _, _, r2| {
-            let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
+        water_pairs(ctx, soil, water, ws, a, |i, s, c| {
             let rate_s = soil_drag_total[i] / s.m;
             jx += pair_impulse(c, tau, v.water_vx[a] - v.soil_vx[i], rate_s, rate_a);
             jz += pair_impulse(c, tau, v.water_vz[a] - v.soil_vz[i], rate_s, rate_a);
@@ -181,19 +213,12 @@ fn drag_laplacian(
     sw: &crate::neighbours::Neighbours,
     ws: &crate::neighbours::Neighbours,
 ) {
-    let k = ctx.kernel;
-    let r2max = k.support_sq;
     let ns = soil.pts.len();
     let (ysx, ywx) = yx.split_at_mut(ns);
     let (ysz, ywz) = yz.split_at_mut(ns);
     (ysx, ysz).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (ox, oz))| {
-        let s = &soil.pts[i];
         let (mut ax, mut az) = (0.0, 0.0);
-        sw.each_real(i, &water.pts, s.x, s.z, r2max, |a, pa, _, _, r2| {
-            if pa.k_drag <= 0.0 {
-                return;
-            }
-            let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
+        soil_pairs(ctx, soil, water, sw, i, |a, _, c| {
             ax += c * (vx[i] - vx[ns + a]);
             az += c * (vz[i] - vz[ns + a]);
         });
@@ -201,15 +226,11 @@ fn drag_laplacian(
         *oz = az;
     });
     (ywx, ywz).into_par_iter().enumerate().with_min_len(128).for_each(|(a, (ox, oz))| {
-        let pa = &water.pts[a];
         let (mut ax, mut az) = (0.0, 0.0);
-        if pa.k_drag > 0.0 {
-            ws.each_real(a, &soil.pts, pa.x, pa.z, r2max, |i, s, _, _, r2| {
-                let c = pair_coefficient(ctx, s, pa, k.w(r2.sqrt()));
-                ax += c * (vx[ns + a] - vx[i]);
-                az += c * (vz[ns + a] - vz[i]);
-            });
-        }
+        water_pairs(ctx, soil, water, ws, a, |i, _, c| {
+            ax += c * (vx[ns + a] - vx[i]);
+            az += c * (vz[ns + a] - vz[i]);
+        });
         *ox = ax;
         *oz = az;
     });

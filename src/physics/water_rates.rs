@@ -171,9 +171,10 @@ pub fn water_continuity(
         let mut cov = 0.0;
         let mut l = [0.0; 3];
         let mut pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| {
-            let f = k.grad_factor(r2.sqrt());
+            let r = r2.sqrt();
+            let f = k.grad_factor(r);
             if relax_per_s > 0.0 {
-                cov += pb.area * k.w(r2.sqrt());
+                cov += pb.area * k.w(r);
             }
             let ml = -pb.area * f;
             l[0] += ml * dx * dx;

@@ -242,6 +242,7 @@ impl Simulation {
             artificial_pressure: water.map(|w| w.ap_eps).unwrap_or(0.0),
             water_density: water.map(|w| w.tait.rho0).unwrap_or(0.0),
             gravity: s.gravity_m_s2,
+            axisymmetric: s.geometry == Geometry::Axisymmetric,
         };
         let cfg = Config {
             geometry: s.geometry,

@@ -124,24 +124,17 @@ fn plane_strain_stays_at_rest_fine() {
     assert_at_rest(&run(0.1, false));
 }
 
-/// Fails (solver): in r–z the pore pressure creeps up and the effective
-/// stress down (load moves from the skeleton to the pore water), larger
-/// towards the outer free-slip wall than at the axis; the particles at the axis
-/// do not drift (0.016 Δd). A diagnostic run (not kept) of the same scene
-/// widened to r = 4 m gave +0.5 % at r = 1 m and +2.3 % at r = 3.9 m after
-/// 20,000 steps, against +3.9 % / +5.2 % at r = 1 / 1.9 m with the wall at 2 m:
-/// the outer-wall mirror in r–z is the first suspect, not the axis.
+/// r–z: the outer wall's ghosts carry the ring weight of their own radius
+/// (before, they kept their source's, the planar w p̃ and w σ' stopped growing
+/// with r at the wall and the unbalanced hoop term moved load from the
+/// skeleton to the pore water: +4.1 % / −7.2 % at Δd = 0.2 m, +2.5 % / −4.7 %
+/// at 0.1 m). Measured now: 0.39 % / 0.96 % at 0.2 m, 0.40 % / 0.35 % at 0.1 m.
 #[test]
-#[ignore = "solver misses target: r–z at Δd = 0.2 m after 20,000 steps: pore pressure +4.1 % (tol 1 %), \
-            σ'zz −5.4 % base / −6.5 % mid (max 7.2 %, tol 2 %); axis drift 0.016 Δd (ok)"]
 fn axisymmetric_stays_at_rest_coarse() {
     assert_at_rest(&run(0.2, true));
 }
 
-/// Fails (solver), as the coarse case; see there.
 #[test]
-#[ignore = "solver misses target: r–z at Δd = 0.1 m after 20,000 steps: pore pressure +2.5 % (tol 1 %), \
-            σ'zz −3.8 % base / −4.7 % mid (tol 2 %); axis drift 0.016 Δd (ok)"]
 fn axisymmetric_stays_at_rest_fine() {
     assert_at_rest(&run(0.1, true));
 }

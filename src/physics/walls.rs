@@ -176,6 +176,22 @@ pub struct MirrorParams {
     /// ρ̃f used in the soil's buoyant weight (0 if the scene has no water).
     pub water_density: f64,
     pub gravity: f64,
+    /// r–z: a ghost carries the ring weight of its own radius.
+    pub axisymmetric: bool,
+}
+
+/// Ring weight of a ghost at x_g over its source's at x (r–z): across an outer
+/// wall the planar fields w p̃ and w σ' must continue linearly in r, or the
+/// hoop term p̃/r next to the wall is left unbalanced (measured: pore pressure
+/// +4 % in a saturated column at rest, growing towards the outer wall). 1
+/// across the axis (|x_g| = |x|; the parity there is `Mirror::w_sign`).
+#[inline(always)]
+fn ring_scale(mp: &MirrorParams, x: f64, x_g: f64) -> f64 {
+    if mp.axisymmetric && x != 0.0 {
+        (x_g / x).abs()
+    } else {
+        1.0
+    }
 }
 
 /// Index of the closed edge nearest to (x, z).
@@ -328,6 +344,11 @@ impl Walls {
         g.mirror = m;
         [g.m11, g.m12, g.m22] = transform_sym(&mi.q, [p.m11, p.m12, p.m22]);
         [g.g11, g.g12, g.g22] = transform_sym(&mi.q, [p.g11, p.g12, p.g22]);
+        let ring = ring_scale(mp, p.x, g.x);
+        g.w *= ring;
+        g.m *= ring;
+        g.pw *= ring;
+        g.ap *= ring;
         self.water_scalars(&mut g, p, mp);
         g.pw *= mi.w_sign;
         g.ap *= mi.w_sign;
@@ -364,11 +385,17 @@ impl Walls {
         g.mirror = m;
         [g.m11, g.m12, g.m22] = transform_sym(&mi.q, [p.m11, p.m12, p.m22]);
         [g.txx, g.txz, g.tzz] = transform_sym(&mi.p, [p.txx, p.txz, p.tzz]);
+        let ring = ring_scale(mp, p.x, g.x);
+        g.w *= ring;
+        g.m *= ring;
+        g.txx *= ring;
+        g.txz *= ring;
+        g.tzz *= ring;
         if g.z != p.z {
             // geostatic increment of σ'zz across the wall (buoyant weight if saturated)
             let rho_w = mp.tait.map(|t| t.density(p.p_bar)).unwrap_or(mp.water_density);
             let gamma = mp.gravity * (p.rho - (1.0 - p.n) * rho_w);
-            g.tzz -= gamma * (p.z - g.z) * p.w;
+            g.tzz -= gamma * (p.z - g.z) * g.w;
             g.p_bar = p.p_bar + rho_w * mp.gravity * (p.z - g.z);
         }
         g.txx *= mi.w_sign;

@@ -102,13 +102,18 @@ fn ctx(sim: &Simulation) -> crate::physics::points::Ctx<'_> {
     sim.cfg.ctx()
 }
 
+/// Spacing of free water (the surface probes' half-particle offset) [m].
+fn free_water_spacing(sim: &Simulation) -> f64 {
+    sim.cfg.spacing_m * sim.scene.water.as_ref().and_then(|w| w.free_water_spacing_ratio).unwrap_or(1.0)
+}
+
 /// Elevation of the water surface in the column |x_a − x| < Δd [m].
 pub fn surface_level(sim: &Simulation, x: f64) -> f64 {
     let Some(w) = &sim.state.water else { return f64::NAN };
     let dd = sim.cfg.spacing_m;
     let top = (0..w.len()).filter(|&a| (w.x[a] - x).abs() < dd).map(|a| w.z[a]).fold(f64::NEG_INFINITY, f64::max);
     if top.is_finite() {
-        top + 0.5 * dd
+        top + 0.5 * free_water_spacing(sim)
     } else {
         f64::NAN
     }
@@ -187,7 +192,7 @@ pub fn value(sim: &Simulation, kind: &ProbeKind) -> f64 {
             let Some(w) = &sim.state.water else { return f64::NAN };
             let zmax = below_z_m.unwrap_or(f64::INFINITY);
             let front = (0..w.len()).filter(|&a| w.z[a] < zmax).map(|a| w.x[a]).fold(f64::NEG_INFINITY, f64::max);
-            front + 0.5 * sim.cfg.spacing_m
+            front + 0.5 * free_water_spacing(sim)
         }
         ProbeKind::BodyForce { body, component } => match body_index(body) {
             Some(b) => sim.state.bodies[b].mean_force_n()[if *component == Component::X { 0 } else { 1 }],

@@ -312,13 +312,12 @@ impl Simulation {
             self.prepare()?;
             self.initial_correction();
             self.prepare()?;
-            if let Some(w) = &mut self.state.water {
-                let dd = self.cfg.spacing_m;
-                let axi = self.cfg.geometry == Geometry::Axisymmetric;
+            if let (Some(w), Some(ws)) = (&mut self.state.water, &self.scene.water) {
+                // the builder's mass is ρ0 × site area × ring
+                let inv_rho0 = 1.0 / ws.density_kg_m3;
                 for k in 0..w.len() {
-                    let ring = if axi { 2.0 * std::f64::consts::PI * w.x[k] } else { 1.0 };
                     w.rho[k] *= w.porosity[k];
-                    w.mass[k] = w.rho[k] * dd * dd * ring;
+                    w.mass[k] *= w.rho[k] * inv_rho0;
                 }
             }
             self.prepare()?;

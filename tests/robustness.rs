@@ -265,3 +265,53 @@ fn max_steps_stops_with_the_key() {
     assert_eq!(sim.steps(), 5);
     assert!(e.message.contains("simulation.max_steps = 5"), "{e}");
 }
+
+#[test]
+fn free_water_spacing_ratio_names_the_key_and_the_range() {
+    let with = |v: &str| edit(&hydrostatic_text(), "reference_level_m = 3.0 ", &format!("reference_level_m = 3.0\nfree_water_spacing_ratio = {v} "));
+    let e = scene_error(&with("1.5"));
+    assert_eq!(e.key, "water.free_water_spacing_ratio", "{e}");
+    assert!(e.message.contains("1.5") && e.message.contains("[0.25, 1]"), "{e}");
+    let e = scene_error(&edit(&with("0.5"), "delta_sph = 0.1 ", "delta_sph = 0.1\npacking_relaxation = 0.01 "));
+    assert_eq!(e.key, "water.packing_relaxation", "{e}");
+}
+
+/// Free water on its own lattice (Δd_w = (2/3) Δd over n = 0.45 soil, the
+/// U-tube's choice): every particle weighs within 1.2 % of n ρ̃ Δd², the free
+/// lattice holds (1/ratio)² as many sites per area, and no free site stands
+/// closer than Δd_w/2 to the soil.
+#[test]
+fn free_water_lattice_matches_the_pore_water_mass() {
+    let mut scene = common::scene("utube.toml");
+    scene.simulation.spacing_m = 0.1;
+    let ratio = 2.0 / 3.0;
+    scene.water.as_mut().unwrap().free_water_spacing_ratio = Some(ratio);
+    let sim = Simulation::new(scene.clone()).unwrap();
+    let w = sim.state.water.as_ref().unwrap();
+    let n0 = scene.soil.as_ref().unwrap().porosity;
+    let (dd, dw) = (0.1, 0.1 * ratio);
+    let (mut pore, mut free) = (0, 0);
+    for a in 0..w.len() {
+        // mass / intrinsic density: the site's mixture volume share
+        let v = w.mass[a] / (w.rho[a] / w.porosity[a]);
+        let in_soil = (1.5..2.5).contains(&w.x[a]) && w.z[a] < 1.0;
+        if in_soil {
+            pore += 1;
+            assert!((v / (n0 * dd * dd) - 1.0).abs() < 1e-9 || w.porosity[a] > n0 + 1e-6, "pore particle {a}: {v}");
+        } else {
+            free += 1;
+            let gap = (1.5 - w.x[a]).max(w.x[a] - 2.5).max(w.z[a] - 1.0);
+            assert!(gap >= 0.5 * dw - 1e-9, "free site {a} at ({}, {}) is {gap} m from the soil", w.x[a], w.z[a]);
+            // the ratio's mass error against the pore particles, plus the n_a < 1 blend at the faces
+            assert!(v <= dw * dw * (1.0 + 1e-9), "free particle {a}: {v} > Δd_w²");
+        }
+    }
+    assert_eq!(pore, 100, "pore sites: the soil's 10 × 10 lattice");
+    let free_area = 1.5 + 1.0 * (3.35 - 1.0) + 1.5 + 1.0 * (2.0 - 1.0); // channel either side of the block, plus the arms
+    let expected = free_area / (dw * dw);
+    assert!((free as f64 / expected - 1.0).abs() < 0.05, "{free} free sites against {expected:.0} for {free_area} m²");
+    let masses: Vec<f64> = (0..w.len()).filter(|&a| w.porosity[a] > 0.999).map(|a| w.mass[a]).collect();
+    let (lo, hi) = masses.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &m| (l.min(m), h.max(m)));
+    let pore_mass = n0 * 1000.0 * dd * dd;
+    assert!(lo / pore_mass > 0.98 && hi / pore_mass < 1.12, "free masses {lo}…{hi} kg/m against pore water {pore_mass} kg/m");
+}

@@ -162,6 +162,8 @@ fn utube_at_rest_keeps_its_levels_with_packing_relaxation() {
     let drift = |relax: f64| {
         let mut scene = mudline::Scene::from_toml(&rest).unwrap();
         scene.simulation.spacing_m = 0.1;
+        // the relaxation's target is the coverage of the one Δd lattice
+        scene.water.as_mut().unwrap().free_water_spacing_ratio = None;
         scene.water.as_mut().unwrap().packing_relaxation = relax;
         let mut sim = Simulation::new(scene).unwrap();
         let level = |sim: &Simulation| [mudline::probes::surface_level(sim, 0.5), mudline::probes::surface_level(sim, 3.5)];

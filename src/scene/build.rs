@@ -39,6 +39,29 @@ impl Region {
         false
     }
 
+    /// Distance from (x, z) to the region, 0 inside.
+    fn distance(&self, x: f64, z: f64) -> f64 {
+        if self.contains(x, z) {
+            return 0.0;
+        }
+        if let (Some(xr), Some(zr)) = (&self.x_m, &self.z_m) {
+            let dx = (xr[0] - x).max(x - xr[1]).max(0.0);
+            let dz = (zr[0] - z).max(z - zr[1]).max(0.0);
+            return (dx * dx + dz * dz).sqrt();
+        }
+        let p = self.polygon_m.as_deref().unwrap_or(&[]);
+        let mut best = f64::INFINITY;
+        for i in 0..p.len() {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            let (ex, ez) = (b[0] - a[0], b[1] - a[1]);
+            let len2 = ex * ex + ez * ez;
+            let t = if len2 > 0.0 { (((x - a[0]) * ex + (z - a[1]) * ez) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let (fx, fz) = (a[0] + t * ex - x, a[1] + t * ez - z);
+            best = best.min((fx * fx + fz * fz).sqrt());
+        }
+        best
+    }
+
     fn top(&self) -> f64 {
         if let Some(z) = &self.z_m {
             return z[1];
@@ -94,21 +117,43 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
     let mut water_pressure = Vec::new();
     if let Some(ws) = &scene.water {
         let mut w = Water::default();
+        let b = ws.density_kg_m3 * ws.sound_speed_m_s * ws.sound_speed_m_s / 7.0;
+        let soil_regions: &[Region] = scene.soil.as_ref().map(|s| s.regions.as_slice()).unwrap_or(&[]);
+        // pore water on the soil's lattice; free water on its own lattice when
+        // the scene gives one (sites at least half its spacing from the soil)
+        let free_dw = ws.free_water_spacing_ratio.map(|r| r * dd);
+        let mut area = Vec::new();
+        let mut add = |w: &mut Water, x: f64, z: f64, a: f64| -> Option<f64> {
+            let r = ws.regions.iter().find(|r| r.contains(x, z))?;
+            let level = r.hydrostatic_level_m.as_ref().map(|l| l.at(x)).unwrap_or_else(|| r.top());
+            let p = hydrostatic_pressure(ws.density_kg_m3, ws.sound_speed_m_s, g, (level - z).max(0.0));
+            w.id.push(w.x.len() as u32);
+            w.x.push(x);
+            w.z.push(z);
+            water_pressure.push(p);
+            area.push(a);
+            Some(ws.density_kg_m3 * (1.0 + p / b).powf(1.0 / 7.0))
+        };
         for j in 0..nz {
             for i in 0..nx {
                 let (x, z) = site(i, j);
-                if !clear(x, z, true) {
+                if !clear(x, z, true) || (free_dw.is_some() && !soil_regions.iter().any(|r| r.contains(x, z))) {
                     continue;
                 }
-                if let Some(r) = ws.regions.iter().find(|r| r.contains(x, z)) {
-                    let level = r.hydrostatic_level_m.as_ref().map(|l| l.at(x)).unwrap_or_else(|| r.top());
-                    let p = hydrostatic_pressure(ws.density_kg_m3, ws.sound_speed_m_s, g, (level - z).max(0.0));
-                    let b = ws.density_kg_m3 * ws.sound_speed_m_s * ws.sound_speed_m_s / 7.0;
-                    water_sites.insert((i, j), ws.density_kg_m3 * (1.0 + p / b).powf(1.0 / 7.0));
-                    w.id.push(w.x.len() as u32);
-                    w.x.push(x);
-                    w.z.push(z);
-                    water_pressure.push(p);
+                if let Some(rho) = add(&mut w, x, z, dd * dd) {
+                    water_sites.insert((i, j), rho);
+                }
+            }
+        }
+        if let Some(dw) = free_dw {
+            let nxw = ((d.x_max_m - d.x_min_m) / dw + 1e-9).floor() as i64;
+            let nzw = ((d.z_max_m - d.z_min_m) / dw + 1e-9).floor() as i64;
+            for j in 0..nzw {
+                for i in 0..nxw {
+                    let (x, z) = (d.x_min_m + (i as f64 + 0.5) * dw, d.z_min_m + (j as f64 + 0.5) * dw);
+                    if clear(x, z, true) && soil_regions.iter().all(|r| r.distance(x, z) >= 0.5 * dw - tol) {
+                        add(&mut w, x, z, dw * dw);
+                    }
                 }
             }
         }
@@ -119,10 +164,10 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
         w.vx = vec![0.0; n];
         w.vz = vec![0.0; n];
         // intrinsic hydrostatic density for now; the simulation turns it into the
-        // apparent density n ρ̃ once it knows each particle's porosity
-        let b = ws.density_kg_m3 * ws.sound_speed_m_s * ws.sound_speed_m_s / 7.0;
+        // apparent density n ρ̃ once it knows each particle's porosity, and the
+        // mass (ρ0 × site area × ring here) into n ρ̃ × site area × ring
         w.rho = water_pressure.iter().map(|p| ws.density_kg_m3 * (1.0 + p / b).powf(1.0 / 7.0)).collect();
-        w.mass = (0..n).map(|k| ws.density_kg_m3 * dd * dd * ring(w.x[k])).collect();
+        w.mass = (0..n).map(|k| ws.density_kg_m3 * area[k] * ring(w.x[k])).collect();
         w.resize_derived();
         water = Some(w);
     }

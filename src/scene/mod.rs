@@ -203,6 +203,14 @@ pub struct WaterSection {
     /// (measured: +9.5 % over-packing in 50 s of a U-tube at rest); 0 = off.
     #[serde(default)]
     pub packing_relaxation: f64,
+    /// Spacing of the water sites outside the soil regions over spacing_m,
+    /// Δd_w/Δd [-] (default 1). Pore water is filled at spacing_m with mass n ρ̃ Δd²,
+    /// free water at this spacing with mass ρ̃ Δd_w²; with Δd_w = √n Δd the two
+    /// masses agree, and free water that seeps into the soil spreads to the
+    /// soil's spacing instead of to Δd/√n (1.5 Δd for n = 0.45), where the
+    /// kernel (h = 1.2 Δd) no longer resolves it.
+    #[serde(default)]
+    pub free_water_spacing_ratio: Option<f64>,
     /// Artificial viscosity αΠ.
     #[serde(default = "default_water_av")]
     pub artificial_viscosity: f64,

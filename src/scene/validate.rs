@@ -174,6 +174,15 @@ impl Scene {
             non_negative("water.viscosity_pa_s", w.viscosity_pa_s)?;
             range("water.delta_sph", w.delta_sph, 0.0, true, 1.0, true)?;
             range("water.packing_relaxation", w.packing_relaxation, 0.0, true, 0.5, true)?;
+            if let Some(dw) = w.free_water_spacing_ratio {
+                range("water.free_water_spacing_ratio", dw, 0.25, true, 1.0, true)?;
+                if dw != 1.0 && w.packing_relaxation > 0.0 {
+                    return Err(SceneError::new(
+                        "water.packing_relaxation",
+                        "must be 0 when water.free_water_spacing_ratio is not 1: its target is the kernel coverage of one lattice",
+                    ));
+                }
+            }
             non_negative("water.artificial_viscosity", w.artificial_viscosity)?;
             non_negative("water.artificial_viscosity_beta", w.artificial_viscosity_beta)?;
             range("water.artificial_pressure", w.artificial_pressure, 0.0, true, 1.0, true)?;

@@ -102,8 +102,8 @@ fn consolidation_against_target_load_within_5_percent() {
 
 /// U-tube seepage against Darcy over 0–40 s, 0.03.
 #[test]
-#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.088 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
-            t = 6 s"]
+#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.062 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
+            t = 8 s (free water at (2/3) Δd; 0.088 with one lattice)"]
 fn utube_level_difference_follows_darcy() {
     let (ev, _, _) = run_case("utube", "utube.toml", 0.1, 40.0);
     let scene = common::scene("utube.toml");

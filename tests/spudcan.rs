@@ -46,12 +46,15 @@ fn sand_scene() -> Scene {
     scene
 }
 
-/// Permeability of the drained sand of the load-control test [m/s]: 100× the
+/// Permeability of the drained sand of the load-control test [m/s]: 10⁴× the
 /// scene's. At the scene's k = 1e-5 m/s the sand is partially drained at
 /// 0.2 m/s (dilatant suction of −20…−45 kPa around the spudcan, docs/spudcan.md),
-/// so its resistance depends on the rate and a constant load makes it creep as
-/// the suction dissipates; drained, the load–penetration curve is rate-free.
-const DRAINED_K_M_S: f64 = 1e-3;
+/// so its resistance depends on the rate. Drained means V = v D / cv ≪ 1 with
+/// cv = k / (γw (1/M + n/Kf)) (Kf = ρ0 cf², the scene's artificial water):
+/// k = 1e-3 m/s (an earlier version) gives cv = 1.4 m²/s and V = 0.84, still
+/// partially drained (its curve reached 2.35e7 N at d/D = 0.2, against 8.7e6 N
+/// with this k); k = 0.1 m/s gives V = 0.008.
+const DRAINED_K_M_S: f64 = 1e-1;
 
 fn drained_sand_scene() -> Scene {
     let mut scene = sand_scene();
@@ -230,23 +233,26 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// within Δd/2 = 0.25 m: the contact distance d0 = Δd/2 is the resolution of
 /// the contact surface, finer differences are not resolved at this spacing.
 ///
-/// The sand here is drained (k = 100× the scene's, [`DRAINED_K_M_S`]), so that
+/// The sand here is drained (k = 10⁴× the scene's, [`DRAINED_K_M_S`]), so that
 /// partial drainage cannot make the resistance rate dependent.
 ///
 /// Measured: it does not settle. At the scene's k (an earlier version of this
 /// test) the spudcan slowed to ~0.1 m/s near the load and kept going with the
-/// resistance ~3 % below it (a 26 s run reached d/D = 0.55 still at 0.06 m/s;
-/// a velocity run at 0.1 m/s gave 2.2e7 N at d/D = 0.2 against 2.75e7 N at
-/// 0.2 m/s). Drained (this version, Δd = 0.5 m): the load is 2.345e7 N (curve
-/// at d = 1.20 m); the spudcan reaches it at 0.2 m/s, slows to 0.11–0.15 m/s and
-/// after 11.1 s is at d = 1.49 m with the resistance 2.24e7 N, 4.5 % below the
-/// load (the damping carries the rest), still rising only slowly with depth. So
-/// the resistance depends on the rate even without pore-pressure effects; the
-/// cause (contact layer, artificial viscosity, stress-rate integration) is open.
+/// resistance ~3 % below it. With k = 1e-3 m/s (V = 0.84, not drained) it
+/// crept at 0.12–0.15 m/s with the resistance 4.5 % below the load. Drained
+/// (k = 0.1 m/s, this version, Δd = 0.5 m): the load is 8.69e6 N (curve at
+/// d = 1.18 m); the spudcan slows from 0.2 m/s at d = 0.9 m to 0.045 m/s at
+/// 11.1 s, d = 1.32 m (0.14 m past the curve, inside the 0.25 m), resistance
+/// 8.25e6 N; run on to 18 s (by hand) it kept creeping at 0.015–0.04 m/s to
+/// d = 1.50 m with the resistance 2–3 % below the load, instead of rising with
+/// depth as the 0.2 m/s curve does (7e6 N/m). So the SPH soil's resistance is
+/// rate dependent without pore-pressure effects: under a constant load below
+/// the 0.2 m/s curve it creeps. Cause open (candidates: numerical creep of the
+/// particle skeleton at yield, the contact layer, artificial viscosity).
 #[test]
-#[ignore = "misses target: drained sand (k = 1e-3 m/s), constant load 2.345e7 N (velocity curve at d/D = 0.2, \
-            d = 1.20 m): not settled after 11.1 s, d = 1.49 m, still 0.12–0.15 m/s, resistance 2.24e7 N \
-            (tol: settled, |Δd| ≤ 0.25 m); the resistance is rate dependent"]
+#[ignore = "misses target: drained sand (k = 0.1 m/s), constant load 8.69e6 N (velocity curve at d/D = 0.2, \
+            d = 1.18 m): not settled after 11.1 s, d = 1.32 m, still 0.045–0.07 m/s, resistance 8.25e6 N \
+            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m); it creeps on (d = 1.50 m at 18 s): the resistance is rate dependent"]
 fn sand_load_control_settles_on_the_velocity_curve() {
     let run = drained_sand_velocity_run();
     let scene = drained_sand_scene();

@@ -46,15 +46,16 @@ fn sand_scene() -> Scene {
     scene
 }
 
-/// Permeability of the drained sand of the load-control test [m/s]: 10⁴× the
+/// Permeability of the drained sand of the load-control test [m/s]: 10³× the
 /// scene's. At the scene's k = 1e-5 m/s the sand is partially drained at
 /// 0.2 m/s (dilatant suction of −20…−45 kPa around the spudcan, docs/spudcan.md),
 /// so its resistance depends on the rate. Drained means V = v D / cv ≪ 1 with
 /// cv = k / (γw (1/M + n/Kf)) (Kf = ρ0 cf², the scene's artificial water):
 /// k = 1e-3 m/s (an earlier version) gives cv = 1.4 m²/s and V = 0.84, still
-/// partially drained (its curve reached 2.35e7 N at d/D = 0.2, against 8.7e6 N
-/// with this k); k = 0.1 m/s gives V = 0.008.
-const DRAINED_K_M_S: f64 = 1e-1;
+/// partially drained; k = 1e-2 m/s gives V = 0.084 and keeps the pore water in
+/// place (k = 0.1 m/s, V = 0.008, lets a third of it escape from under the
+/// spudcan: docs/spudcan.md).
+const DRAINED_K_M_S: f64 = 1e-2;
 
 fn drained_sand_scene() -> Scene {
     let mut scene = sand_scene();
@@ -233,26 +234,27 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// within Δd/2 = 0.25 m: the contact distance d0 = Δd/2 is the resolution of
 /// the contact surface, finer differences are not resolved at this spacing.
 ///
-/// The sand here is drained (k = 10⁴× the scene's, [`DRAINED_K_M_S`]), so that
+/// The sand here is drained (k = 10³× the scene's, [`DRAINED_K_M_S`]), so that
 /// partial drainage cannot make the resistance rate dependent.
 ///
 /// Measured: it does not settle. At the scene's k (an earlier version of this
 /// test) the spudcan slowed to ~0.1 m/s near the load and kept going with the
 /// resistance ~3 % below it. With k = 1e-3 m/s (V = 0.84, not drained) it
 /// crept at 0.12–0.15 m/s with the resistance 4.5 % below the load. Drained
-/// (k = 0.1 m/s, this version, Δd = 0.5 m): the load is 8.69e6 N (curve at
-/// d = 1.18 m); the spudcan slows from 0.2 m/s at d = 0.9 m to 0.045 m/s at
-/// 11.1 s, d = 1.32 m (0.14 m past the curve, inside the 0.25 m), resistance
-/// 8.25e6 N; run on to 18 s (by hand) it kept creeping at 0.015–0.04 m/s to
-/// d = 1.50 m with the resistance 2–3 % below the load, instead of rising with
-/// depth as the 0.2 m/s curve does (7e6 N/m). So the SPH soil's resistance is
-/// rate dependent without pore-pressure effects: under a constant load below
-/// the 0.2 m/s curve it creeps. Cause open (candidates: numerical creep of the
-/// particle skeleton at yield, the contact layer, artificial viscosity).
+/// (k = 1e-2 m/s, this version, Δd = 0.5 m): the load is 1.52e7 N (curve at
+/// d = 1.14 m); the spudcan slows from 0.2 m/s at d = 0.9 m to 0.09–0.14 m/s
+/// and at 11.1 s is at d = 1.40 m (0.26 m past the curve), resistance 1.435e7 N,
+/// 5.7 % below the load. With k = 0.1 m/s (by hand): load 8.69e6 N at
+/// d = 1.18 m, still creeping at 0.015–0.04 m/s at 18 s, d = 1.50 m, the
+/// resistance 2–3 % below the load instead of rising with depth as the 0.2 m/s
+/// curve does. So the SPH soil's resistance is rate dependent without
+/// pore-pressure effects: under a constant load below the 0.2 m/s curve it
+/// creeps. Cause open (candidates: numerical creep of the particle skeleton at
+/// yield, the contact layer, artificial viscosity).
 #[test]
-#[ignore = "misses target: drained sand (k = 0.1 m/s), constant load 8.69e6 N (velocity curve at d/D = 0.2, \
-            d = 1.18 m): not settled after 11.1 s, d = 1.32 m, still 0.045–0.07 m/s, resistance 8.25e6 N \
-            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m); it creeps on (d = 1.50 m at 18 s): the resistance is rate dependent"]
+#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.52e7 N (velocity curve at d/D = 0.2, \
+            d = 1.14 m): not settled after 11.1 s, d = 1.40 m, still 0.09–0.14 m/s, resistance 1.435e7 N \
+            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m): the resistance is rate dependent"]
 fn sand_load_control_settles_on_the_velocity_curve() {
     let run = drained_sand_velocity_run();
     let scene = drained_sand_scene();

@@ -1,7 +1,9 @@
 //! Fills a scene's regions with particles on one lattice and sets the initial
 //! state of method.md §5: hydrostatic water, geostatic soil (K0 = 1 − sin φ).
 //!
-//! Soil and water sites coincide (the phases are superimposed in the mixture).
+//! Soil and pore-water sites coincide (the phases are superimposed in the
+//! mixture); free water may have a lattice of its own
+//! (`water.free_water_spacing_ratio`).
 //! Water masses and apparent densities are finished by the simulation once it
 //! knows the porosity each water particle sees (so that n_a ρ̃ is consistent).
 

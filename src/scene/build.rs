@@ -9,6 +9,7 @@
 
 use super::*;
 use crate::particles::{Soil, Water};
+use crate::structures::Polygon;
 use std::collections::HashMap;
 use std::f64::consts::PI;
 
@@ -41,27 +42,13 @@ impl Region {
         false
     }
 
-    /// Distance from (x, z) to the region, 0 inside.
-    fn distance(&self, x: f64, z: f64) -> f64 {
-        if self.contains(x, z) {
-            return 0.0;
+    /// The region's outline (a rectangle as its four corners).
+    fn outline(&self) -> Polygon {
+        match (&self.x_m, &self.z_m, &self.polygon_m) {
+            (Some(x), Some(z), _) => Polygon::new(&[[x[0], z[0]], [x[1], z[0]], [x[1], z[1]], [x[0], z[1]]], false),
+            (_, _, Some(p)) => Polygon::new(p, false),
+            _ => Polygon::new(&[], false),
         }
-        if let (Some(xr), Some(zr)) = (&self.x_m, &self.z_m) {
-            let dx = (xr[0] - x).max(x - xr[1]).max(0.0);
-            let dz = (zr[0] - z).max(z - zr[1]).max(0.0);
-            return (dx * dx + dz * dz).sqrt();
-        }
-        let p = self.polygon_m.as_deref().unwrap_or(&[]);
-        let mut best = f64::INFINITY;
-        for i in 0..p.len() {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            let (ex, ez) = (b[0] - a[0], b[1] - a[1]);
-            let len2 = ex * ex + ez * ez;
-            let t = if len2 > 0.0 { (((x - a[0]) * ex + (z - a[1]) * ez) / len2).clamp(0.0, 1.0) } else { 0.0 };
-            let (fx, fz) = (a[0] + t * ex - x, a[1] + t * ez - z);
-            best = best.min((fx * fx + fz * fz).sqrt());
-        }
-        best
     }
 
     fn top(&self) -> f64 {
@@ -121,6 +108,7 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
         let mut w = Water::default();
         let b = ws.density_kg_m3 * ws.sound_speed_m_s * ws.sound_speed_m_s / 7.0;
         let soil_regions: &[Region] = scene.soil.as_ref().map(|s| s.regions.as_slice()).unwrap_or(&[]);
+        let soil_outlines: Vec<Polygon> = soil_regions.iter().map(Region::outline).collect();
         // pore water on the soil's lattice; free water on its own lattice when
         // the scene gives one (sites at least half its spacing from the soil)
         let free_dw = ws.free_water_spacing_ratio.map(|r| r * dd);
@@ -134,7 +122,11 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
             w.z.push(z);
             water_pressure.push(p);
             area.push(a);
-            Some(ws.density_kg_m3 * (1.0 + p / b).powf(1.0 / 7.0))
+            // intrinsic hydrostatic density for now; the simulation turns it into
+            // the apparent density n ρ̃ once it knows each particle's porosity
+            let rho = ws.density_kg_m3 * (1.0 + p / b).powf(1.0 / 7.0);
+            w.rho.push(rho);
+            Some(rho)
         };
         for j in 0..nz {
             for i in 0..nx {
@@ -153,7 +145,9 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
             for j in 0..nzw {
                 for i in 0..nxw {
                     let (x, z) = (d.x_min_m + (i as f64 + 0.5) * dw, d.z_min_m + (j as f64 + 0.5) * dw);
-                    if clear(x, z, true) && soil_regions.iter().all(|r| r.distance(x, z) >= 0.5 * dw - tol) {
+                    // at least half a free spacing outside every soil region
+                    let outside = |p: &Polygon| p.signed_distance(x, z).is_none_or(|(sd, _)| sd >= 0.5 * dw - tol);
+                    if clear(x, z, true) && soil_outlines.iter().all(outside) {
                         add(&mut w, x, z, dw * dw);
                     }
                 }
@@ -165,10 +159,8 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
         let n = w.x.len();
         w.vx = vec![0.0; n];
         w.vz = vec![0.0; n];
-        // intrinsic hydrostatic density for now; the simulation turns it into the
-        // apparent density n ρ̃ once it knows each particle's porosity, and the
-        // mass (ρ0 × site area × ring here) into n ρ̃ × site area × ring
-        w.rho = water_pressure.iter().map(|p| ws.density_kg_m3 * (1.0 + p / b).powf(1.0 / 7.0)).collect();
+        // the simulation turns the mass (ρ0 × site area × ring here) into
+        // n ρ̃ × site area × ring once it knows each particle's porosity
         w.mass = (0..n).map(|k| ws.density_kg_m3 * area[k] * ring(w.x[k])).collect();
         w.resize_derived();
         water = Some(w);

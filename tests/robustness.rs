@@ -277,9 +277,10 @@ fn free_water_spacing_ratio_names_the_key_and_the_range() {
 }
 
 /// Free water on its own lattice (Δd_w = (2/3) Δd over n = 0.45 soil, the
-/// U-tube's choice): every particle weighs within 1.2 % of n ρ̃ Δd², the free
-/// lattice holds (1/ratio)² as many sites per area, and no free site stands
-/// closer than Δd_w/2 to the soil.
+/// U-tube's choice): a free particle away from the soil weighs ρ̃ Δd_w², 1.23 %
+/// below a pore particle's n ρ̃ Δd² at the same ρ̃, the free lattice holds
+/// (1/ratio)² as many sites per area, and no free site stands closer than
+/// Δd_w/2 to the soil.
 #[test]
 fn free_water_lattice_matches_the_pore_water_mass() {
     let mut scene = common::scene("utube.toml");
@@ -310,8 +311,15 @@ fn free_water_lattice_matches_the_pore_water_mass() {
     let free_area = 1.5 + 1.0 * (3.35 - 1.0) + 1.5 + 1.0 * (2.0 - 1.0); // channel either side of the block, plus the arms
     let expected = free_area / (dw * dw);
     assert!((free as f64 / expected - 1.0).abs() < 0.05, "{free} free sites against {expected:.0} for {free_area} m²");
-    let masses: Vec<f64> = (0..w.len()).filter(|&a| w.porosity[a] > 0.999).map(|a| w.mass[a]).collect();
-    let (lo, hi) = masses.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &m| (l.min(m), h.max(m)));
-    let pore_mass = n0 * 1000.0 * dd * dd;
-    assert!(lo / pore_mass > 0.98 && hi / pore_mass < 1.12, "free masses {lo}…{hi} kg/m against pore water {pore_mass} kg/m");
+    // free particles with no soil in reach, against a pore particle of the same ρ̃
+    let expected_ratio = dw * dw / (n0 * dd * dd);
+    assert!((expected_ratio - 1.0).abs() < 0.013, "the ratio's mass mismatch {expected_ratio}");
+    let mut far = 0;
+    for a in (0..w.len()).filter(|&a| w.porosity[a] == 1.0) {
+        let rho_i = w.rho[a] / w.porosity[a];
+        let ratio = w.mass[a] / (n0 * rho_i * dd * dd);
+        assert!((ratio - expected_ratio).abs() < 1e-9, "free particle {a}: mass ratio {ratio} against {expected_ratio}");
+        far += 1;
+    }
+    assert!(far > free / 2, "only {far} of {free} free particles have no soil in reach");
 }

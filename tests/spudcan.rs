@@ -247,10 +247,12 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// 5.7 % below the load. With k = 0.1 m/s (by hand): load 8.69e6 N at
 /// d = 1.18 m, still creeping at 0.015–0.04 m/s at 18 s, d = 1.50 m, the
 /// resistance 2–3 % below the load instead of rising with depth as the 0.2 m/s
-/// curve does. So the SPH soil's resistance is rate dependent without
-/// pore-pressure effects: under a constant load below the 0.2 m/s curve it
-/// creeps. Cause open (candidates: numerical creep of the particle skeleton at
-/// yield, the contact layer, artificial viscosity).
+/// curve does. So under a constant load below the 0.2 m/s curve the spudcan
+/// creeps even close to drained. Cause open: the soil's artificial viscosity
+/// is not it (αΠ 0.01 instead of 0.1 creeps the same, 0.09–0.14 m/s, 8 % below
+/// the load); the remaining partial drainage (V = 0.084) is not excluded, and
+/// a dry sand (no water) is rate dependent by itself (resistance at 0.05 m/s
+/// 6–37 % below the 0.2 m/s curve at Δd = 0.5 m).
 #[test]
 #[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.52e7 N (velocity curve at d/D = 0.2, \
             d = 1.14 m): not settled after 11.1 s, d = 1.40 m, still 0.09–0.14 m/s, resistance 1.435e7 N \

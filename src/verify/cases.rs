@@ -21,17 +21,21 @@ use crate::scene::{MotionSection, ProbeKind, Scene, ShapeSection};
 const CONSOLIDATION_MEASURES: &[Measure] = &[
     Measure {
         name: "max over t = 0.5, 2, 8 s of |u_sph − u_Terzaghi| / q at excess_pore_pressure_base, \
-               for the plate stress the run applied",
+               for the plate's load table",
         tolerance: 0.05,
     },
-    Measure { name: "the same for the target load table (servo lag included)", tolerance: 0.05 },
+    Measure {
+        name: "the same for the contact stress the plate applied (probe plate_stress: its lag behind the load \
+               does not count)",
+        tolerance: 0.05,
+    },
 ];
 
 const CONSOLIDATION_SOURCE: &str = "Terzaghi (1943) series with the Biot storage of compressible water, \
      cv = k / (γw (1/M + n/Kf)), p0 = q / (1 + n M / Kf), Duhamel superposition \
-     (src/reference/terzaghi.rs) of the plate stress the run recorded (probe \
-     plate_stress, piecewise linear between rows) and, second measure, of the \
-     plate's target load table; M, n, k, Kf = ρ0 cf² and H from the scene.";
+     (src/reference/terzaghi.rs) of the plate's load table and, second measure, of the \
+     contact stress the run recorded (probe plate_stress, piecewise linear between rows); \
+     M, n, k, Kf = ρ0 cf² and H from the scene.";
 
 /// Every case `mudline verify` knows, in report order.
 pub fn registry() -> Vec<Case> {
@@ -97,6 +101,14 @@ pub fn registry() -> Vec<Case> {
             modify: Some(|s: &mut Scene| {
                 if let Some(w) = s.water.as_mut() {
                     w.sound_speed_m_s = 300.0;
+                }
+                // the stiffer column needs its own damping (the scene's rule, for this Kf)
+                if let Ok(c) = plate_damping_rule(s) {
+                    for b in &mut s.bodies {
+                        if let MotionSection::Load { damping_n_s_m, .. } = &mut b.motion {
+                            *damping_n_s_m = c;
+                        }
+                    }
                 }
             }),
             measures: CONSOLIDATION_MEASURES,
@@ -323,6 +335,33 @@ pub fn plate_load_history(scene: &Scene) -> Result<(LoadHistory, String), String
     Ok((LoadHistory::from_table(&rows), body.name.clone()))
 }
 
+/// Fraction of critical damping for a Newton load plate on the consolidation
+/// column: enough to stop the plate ringing on the undrained column, little
+/// enough that the damper's share of the load (c × settlement speed) stays
+/// below 1 % once the ramp is over.
+pub const PLATE_DAMPING_RATIO: f64 = 0.4;
+
+/// Damping [N·s/m, per m in plane strain] of the first Newton load plate of a
+/// consolidation scene: PLATE_DAMPING_RATIO × 2√(k m), with k = W (M + Kf/n) / H
+/// the undrained column's stiffness under a plate of width W and m the plate's mass.
+pub fn plate_damping_rule(scene: &Scene) -> Result<f64, String> {
+    let (col, _) = terzaghi_column(scene)?;
+    let mass = scene
+        .bodies
+        .iter()
+        .find_map(|b| match &b.motion {
+            MotionSection::Load { method: crate::scene::LoadMethod::Newton, mass_kg, .. } => Some(*mass_kg),
+            _ => None,
+        })
+        .ok_or("scene has no body with a Newton load law")?;
+    let soil = scene.soil.as_ref().ok_or("scene has no [soil]")?;
+    let x = soil.regions.first().and_then(|r| r.x_m).ok_or("soil.regions[0] must be a rectangle (x_m)")?;
+    let width = x[1] - x[0];
+    let undrained = col.constrained_modulus_pa() + col.water_bulk_modulus_pa() / col.porosity;
+    let stiffness = width * undrained / col.height_m;
+    Ok(PLATE_DAMPING_RATIO * 2.0 * (stiffness * mass).sqrt())
+}
+
 /// Times at which the consolidation case compares [s].
 const CONSOLIDATION_TIMES: [f64; 3] = [0.5, 2.0, 8.0];
 
@@ -334,27 +373,28 @@ fn consolidation(scene: &Scene, series: &Series) -> Result<Evaluation, String> {
     if q == 0.0 {
         return Err(format!("body `{body}`: the load is zero"));
     }
-    // the stress the plate actually applied (the servo of Eq. 52 lags its target)
+    // the stress the plate actually applied (a plate's inertia and damping, or a
+    // servo's gain, make it lag the load table)
     let stress = column(series, "plate_stress")?;
     let rows: Vec<[f64; 2]> = series.time_s.iter().zip(stress).map(|(&t, &s)| [t, s]).collect();
     let load = LoadHistory::from_table(&rows);
     let (_, zb) = probe_point(scene, "excess_pore_pressure_base")?;
     column(series, "excess_pore_pressure_base")?;
     let mut error: f64 = 0.0;
-    let mut error_target: f64 = 0.0;
+    let mut error_applied: f64 = 0.0;
     let mut samples = Vec::new();
     let mut worst = (0.0, 0.0);
     for &t in &CONSOLIDATION_TIMES {
         let u = series
             .interpolate("excess_pore_pressure_base", t)
             .ok_or_else(|| format!("no excess_pore_pressure_base value at t = {t} s (series ends at {t_end} s)"))?;
-        let u_ref = col.history(&load, zb - base, t);
+        let u_ref = col.history(&target, zb - base, t);
         let e = (u - u_ref).abs() / q;
         if e >= error {
             error = e;
             worst = (t, (u - u_ref) / q);
         }
-        error_target = error_target.max((u - col.history(&target, zb - base, t)).abs() / q);
+        error_applied = error_applied.max((u - col.history(&load, zb - base, t)).abs() / q);
         samples.push(u / q);
     }
     let mut sph = Vec::new();
@@ -366,15 +406,15 @@ fn consolidation(scene: &Scene, series: &Series) -> Result<Evaluation, String> {
         let n = 60;
         reference.push(Curve {
             label: format!("Terzaghi u/q {label} (z = {z} m)"),
-            points: (1..=n).map(|k| t_end * k as f64 / n as f64).map(|t| (t, col.history(&load, z - base, t) / q)).collect(),
+            points: (1..=n).map(|k| t_end * k as f64 / n as f64).map(|t| (t, col.history(&target, z - base, t) / q)).collect(),
         });
     }
     reference.push(Curve {
-        label: "Terzaghi u/q base, target load table".into(),
-        points: (1..=60).map(|k| t_end * k as f64 / 60.0).map(|t| (t, col.history(&target, zb - base, t) / q)).collect(),
+        label: "Terzaghi u/q base, for the applied plate stress".into(),
+        points: (1..=60).map(|k| t_end * k as f64 / 60.0).map(|t| (t, col.history(&load, zb - base, t) / q)).collect(),
     });
     Ok(Evaluation {
-        errors: vec![error, error_target],
+        errors: vec![error, error_applied],
         sph,
         reference,
         samples,
@@ -514,6 +554,17 @@ series_interval_s = 0.05
         // 300 kN/m over the 20 m of soil the plate covers (the plate is 22 m wide)
         assert!((load.at(5.0) - 15e3).abs() < 1e-9);
         assert!((load.at(0.05) - 7.5e3).abs() < 1e-9);
+    }
+
+    /// The consolidation scene's plate damping is the rule's value, not a tuned number.
+    #[test]
+    fn consolidation_scene_damping_follows_the_rule() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/consolidation.toml");
+        let scene = Scene::from_file(&path).unwrap();
+        let rule = plate_damping_rule(&scene).unwrap();
+        let MotionSection::Load { damping_n_s_m, .. } = scene.bodies[0].motion else { panic!("plate not load driven") };
+        // 0.4 × 2√(20 m × 51.1 MPa / 10 m × 78.5 t) = 2.27e6 N·s/m; the scene rounds it to 2.3e6
+        assert!((damping_n_s_m / rule - 1.0).abs() < 0.02, "scene {damping_n_s_m:.4e}, rule {rule:.4e}");
     }
 
     #[test]

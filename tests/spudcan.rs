@@ -250,13 +250,18 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// curve does. So under a constant load below the 0.2 m/s curve the spudcan
 /// creeps even close to drained. Cause open: the soil's artificial viscosity
 /// is not it (αΠ 0.01 instead of 0.1 creeps the same, 0.09–0.14 m/s, 8 % below
-/// the load); the remaining partial drainage (V = 0.084) is not excluded, and
-/// a dry sand (no water) is rate dependent by itself (resistance at 0.05 m/s
-/// 6–37 % below the 0.2 m/s curve at Δd = 0.5 m).
+/// the load). Partial drainage is part of it: V = 0.084 is not drained for
+/// this sand (at V = 0.021, reached either by v = 0.05 m/s or by k = 4e-2 m/s,
+/// the velocity curve carries ~9.9e6 N at d/D = 0.2 instead of 1.56e7 N). But
+/// undrained sand creeps too (k = 1e-7 m/s, load 2.5e7 N, curve at d/D ≈ 0.18:
+/// 0.08–0.12 m/s from 8.5 to 13 s at d/D 0.18–0.25, then runs away to the
+/// 0.2 m/s limit), which points at the particle-scale slip of the pore water
+/// (see `clay_pore_water_moves_with_the_skeleton`) rather than Darcy drainage
+/// (docs/spudcan.md, sand).
 #[test]
 #[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.52e7 N (velocity curve at d/D = 0.2, \
             d = 1.14 m): not settled after 11.1 s, d = 1.40 m, still 0.09–0.14 m/s, resistance 1.435e7 N \
-            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m): the resistance is rate dependent"]
+            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m): the resistance is rate dependent; undrained (k = 1e-7) it creeps too"]
 fn sand_load_control_settles_on_the_velocity_curve() {
     let run = drained_sand_velocity_run();
     let scene = drained_sand_scene();

@@ -14,12 +14,13 @@ pub fn monaghan(alpha: f64, beta: f64, h: f64, c_mean: f64, rho_mean: f64, vdotx
 
 /// The same with 1/(|x_ij|² + 0.01 h²) given (shared with other pair terms)
 /// and 1/ρ̄ taken as the mean of 1/ρ (symmetric, no division per pair).
+/// Branch-free (Φ = 0 on recession gives Π = 0 exactly): the sign of v·x is
+/// random from pair to pair, and a mispredicted branch in the pair loop costs
+/// more than the few multiplications.
 #[inline(always)]
 pub fn monaghan_inv(alpha: f64, beta: f64, h: f64, c_mean: f64, inv_rho_mean: f64, vdotx: f64, inv_r2e: f64) -> f64 {
-    if vdotx >= 0.0 {
-        return 0.0;
-    }
-    let phi = h * vdotx * inv_r2e;
+    let approach = if vdotx >= 0.0 { 0.0 } else { vdotx };
+    let phi = h * approach * inv_r2e;
     (-alpha * c_mean * phi + beta * phi * phi) * inv_rho_mean
 }
 

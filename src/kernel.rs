@@ -17,12 +17,17 @@ pub struct Wendland2D {
     alpha: f64,
     /// Support radius squared (2h)² [m²].
     pub support_sq: f64,
+    /// −5 αd / h² [1/m⁴]: the constant of `grad_factor`, evaluated once in the
+    /// same operation order (bitwise the same product, three multiplications
+    /// fewer per pair).
+    grad_c: f64,
 }
 
 impl Wendland2D {
     pub fn new(h: f64) -> Self {
         assert!(h > 0.0 && h.is_finite(), "smoothing length must be positive");
-        Self { h, inv_h: 1.0 / h, alpha: 7.0 / (4.0 * PI * h * h), support_sq: 4.0 * h * h }
+        let (inv_h, alpha) = (1.0 / h, 7.0 / (4.0 * PI * h * h));
+        Self { h, inv_h, alpha, support_sq: 4.0 * h * h, grad_c: -5.0 * alpha * inv_h * inv_h }
     }
 
     /// Support radius 2h [m].
@@ -53,7 +58,7 @@ impl Wendland2D {
         }
         let t = 1.0 - 0.5 * q;
         // dW/dr = αd/h · (−5q)(1 − q/2)³, and q/r = 1/h.
-        -5.0 * self.alpha * self.inv_h * self.inv_h * t * t * t
+        self.grad_c * t * t * t
     }
 
     /// Both W(r) and (1/r) dW/dr in one evaluation.
@@ -66,7 +71,7 @@ impl Wendland2D {
         let t = 1.0 - 0.5 * q;
         let t2 = t * t;
         // same operation order as `w` and `grad_factor`, so the values agree bitwise
-        (self.alpha * t2 * t2 * (2.0 * q + 1.0), -5.0 * self.alpha * self.inv_h * self.inv_h * t * t * t)
+        (self.alpha * t2 * t2 * (2.0 * q + 1.0), self.grad_c * t * t * t)
     }
 }
 

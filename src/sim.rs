@@ -610,15 +610,17 @@ impl Simulation {
             let eps = wp.ap_eps;
             let k_vol = self.cfg.soil.map(|sp| (sp.permeability, wp.tait.rho0));
             let Water { x, z, vx, vz, mass, rho, porosity, pressure, soil_sum, coupling_g, mixture, kgc, .. } = wa;
-            pts.pts.clear();
-            pts.pts.par_extend((0..x.len()).into_par_iter().with_min_len(1024).map(|a| {
+            // written in place (collecting built each 216-byte record on the
+            // stack and copied it with memmove)
+            pts.pts.resize(x.len(), WaterPoint::default());
+            pts.pts.par_iter_mut().enumerate().with_min_len(1024).for_each(|(a, out)| {
                 let n = porosity[a];
                 let rho = rho[a];
                 let rho_i = rho / n;
                 let p = pressure[a];
                 let wr = ctx.ring(x[a]);
                 let c = tait.sound_speed(rho_i);
-                WaterPoint {
+                *out = WaterPoint {
                     x: x[a],
                     z: z[a],
                     vx: vx[a],
@@ -651,8 +653,8 @@ impl Simulation {
                     m22: kgc[a][2],
                     src: a as u32,
                     mirror: u32::MAX,
-                }
-            }));
+                };
+            });
         }
     }
 
@@ -1066,7 +1068,7 @@ impl Simulation {
         if let (Some(w), Some(wp)) = (&self.state.water, &self.cfg.water) {
             let rho0 = wp.tait.rho0;
             let vmax = 10.0 * wp.tait.c0;
-            let bad = (0..w.len()).into_par_iter().find_first(|&a| {
+            let bad = first_where(w.len(), |a| {
                 let ratio = w.rho[a] / (w.porosity[a] * rho0);
                 !(w.x[a].is_finite() && w.z[a].is_finite() && w.vx[a].abs() < vmax && w.vz[a].abs() < vmax && ratio > 0.5 && ratio < 1.5)
             });
@@ -1085,7 +1087,7 @@ impl Simulation {
             }
         }
         if let Some(s) = &self.state.soil {
-            let bad = (0..s.len()).into_par_iter().find_first(|&i| {
+            let bad = first_where(s.len(), |i| {
                 !(s.x[i].is_finite()
                     && s.z[i].is_finite()
                     && s.vx[i].is_finite()
@@ -1165,6 +1167,14 @@ impl Simulation {
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         self.pool.install(f)
     }
+}
+
+/// The first index i < n with `bad(i)`, scanned in parallel blocks with a
+/// plain loop inside each (rayon's per-item `find_first` costs more than the
+/// checks themselves: 3 % of a dam-break step).
+fn first_where(n: usize, bad: impl Fn(usize) -> bool + Sync) -> Option<usize> {
+    const BLOCK: usize = 2048;
+    (0..n.div_ceil(BLOCK)).into_par_iter().find_map_first(|b| (b * BLOCK..((b + 1) * BLOCK).min(n)).find(|&i| bad(i)))
 }
 
 fn left_domain(phase: &str, id: u32, x: f64, z: f64, time: f64, step: u64) -> StepError {

@@ -54,92 +54,144 @@ pub fn water_forces(
     ww: &Neighbours,
     ws: Option<&Neighbours>,
 ) {
+    let e = ForcesIn { ctx, wp, water, ghost, soil: soil.zip(ws), mirrors, ww };
+    // The terms that are off for a whole run (plane strain: w̄ = 1; no viscosity;
+    // no artificial pressure) are compiled out of the pair loop rather than
+    // tested per pair; each variant computes the same values bitwise.
+    let one: fn(&ForcesIn, usize) -> ParticleForce = match (ctx.axisymmetric, wp.viscosity > 0.0, wp.ap_eps > 0.0) {
+        (false, false, false) => forces_on::<false, false, false>,
+        (false, false, true) => forces_on::<false, false, true>,
+        (false, true, false) => forces_on::<false, true, false>,
+        (false, true, true) => forces_on::<false, true, true>,
+        (true, false, false) => forces_on::<true, false, false>,
+        (true, false, true) => forces_on::<true, false, true>,
+        (true, true, false) => forces_on::<true, true, false>,
+        (true, true, true) => forces_on::<true, true, true>,
+    };
+    (ax, az, drag_total, body_force, body_of).into_par_iter().enumerate().with_min_len(128).for_each(|(a, (ax_o, az_o, drag_o, bf_o, bo_o))| {
+        let r = one(&e, a);
+        *ax_o = r.ax;
+        *az_o = r.az;
+        *drag_o = r.drag;
+        *bf_o = r.body_force;
+        *bo_o = r.body;
+    });
+}
+
+/// Inputs of [`water_forces`].
+struct ForcesIn<'a> {
+    ctx: &'a Ctx<'a>,
+    wp: &'a WaterParams,
+    water: &'a PointSet<WaterPoint>,
+    ghost: &'a PointSet<WaterPoint>,
+    soil: Option<((&'a PointSet<SoilPoint>, &'a PointSet<SoilPoint>), &'a Neighbours)>,
+    mirrors: &'a [super::walls::Mirror],
+    ww: &'a Neighbours,
+}
+
+/// What [`water_forces`] returns for one particle.
+struct ParticleForce {
+    ax: f64,
+    az: f64,
+    drag: f64,
+    body_force: [f64; 2],
+    body: u32,
+}
+
+/// Forces on water particle a. AXI: axisymmetric (w̄ ≠ 1, hoop term); VISC:
+/// μ > 0; AP: artificial pressure on (ε > 0; with ε = 0 every R is 0).
+#[inline(always)]
+fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, a: usize) -> ParticleForce {
+    let (ctx, wp, water, ghost) = (e.ctx, e.wp, e.water, e.ghost);
     let k = ctx.kernel;
     let r2max = k.support_sq;
     let h = k.h;
     let eta2 = 0.01 * h * h;
     let g = ctx.gravity;
     let mu = wp.viscosity;
-    let axi = ctx.axisymmetric;
 
-    (ax, az, drag_total, body_force, body_of).into_par_iter().enumerate().with_min_len(128).for_each(|(a, (ax_o, az_o, drag_o, bf_o, bo_o))| {
-        let pa = &water.pts[a];
-        let eta_a = pa.w * pa.rho;
-        let inv_eta_a = 1.0 / eta_a;
-        let pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| -> (f64, f64) {
-            let (mut ax, mut az) = (0.0, 0.0);
-            let r = r2.sqrt();
-            let f = k.grad_factor(r);
-            let (gx, gz) = corrected_pair([pa.m11, pa.m12, pa.m22], [pb.m11, pb.m12, pb.m22], f * dx, f * dz);
-            let (dvx, dvz) = (pa.vx - pb.vx, pa.vz - pb.vz);
-            let inv_wbar = if axi { 2.0 / (pa.w + pb.w) } else { 1.0 };
-            let vdotx = dvx * dx + dvz * dz;
-            let inv_r2e = 1.0 / (r2 + eta2);
-            let pi = monaghan_inv(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.inv_rho + pb.inv_rho), vdotx, inv_r2e);
-            // Inside the soil the hydrostatic background p̂ goes in consistent
-            // difference form (p̂_b − p̂_a) and only the rest p − p̂ in the symmetric,
-            // momentum-conserving form: (p_a − p̂_a) + (p_b − p̂_b) + (p̂_b − p̂_a).
-            // The symmetric form's zeroth-order term p_a Σ A ∇W regularises free
-            // water, but in the soil the drag stops the particles from relaxing and
-            // with the full p it drives spurious seepage (2–3 × Darcy in the U-tube).
-            let mut pres = pa.pw + pb.pw - 2.0 * pa.ph;
+    let pa = &water.pts[a];
+    let eta_a = pa.w * pa.rho;
+    let inv_eta_a = 1.0 / eta_a;
+    let pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| -> (f64, f64) {
+        let (mut ax, mut az) = (0.0, 0.0);
+        let r = r2.sqrt();
+        let f = k.grad_factor(r);
+        let (gx, gz) = corrected_pair([pa.m11, pa.m12, pa.m22], [pb.m11, pb.m12, pb.m22], f * dx, f * dz);
+        let (dvx, dvz) = (pa.vx - pb.vx, pa.vz - pb.vz);
+        let vdotx = dvx * dx + dvz * dz;
+        let inv_r2e = 1.0 / (r2 + eta2);
+        let pi = monaghan_inv(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.inv_rho + pb.inv_rho), vdotx, inv_r2e);
+        // Inside the soil the hydrostatic background p̂ goes in consistent
+        // difference form (p̂_b − p̂_a) and only the rest p − p̂ in the symmetric,
+        // momentum-conserving form: (p_a − p̂_a) + (p_b − p̂_b) + (p̂_b − p̂_a).
+        // The symmetric form's zeroth-order term p_a Σ A ∇W regularises free
+        // water, but in the soil the drag stops the particles from relaxing and
+        // with the full p it drives spurious seepage (2–3 × Darcy in the U-tube).
+        let mut pres = pa.pw + pb.pw - 2.0 * pa.ph;
+        if AP {
             let rr = pa.ap + pb.ap;
             if rr > 0.0 {
                 pres += (k.w(r) * wp.inv_w_dd).powf(wp.ap_exponent) * rr;
             }
-            // per unit mass: A_b (·) / η_a for the pressure, m_b Π / w̄ for viscosity
-            let coef = pb.area * pres * inv_eta_a + pb.m * pi * inv_wbar;
-            ax -= coef * gx;
-            az -= coef * gz;
-            if mu > 0.0 {
-                // x_ab·∇W / (r² + η²) ≤ 0: damps the relative velocity
-                let visc = pb.m * mu * (pa.n + pb.n) * f * r2 * inv_r2e * pa.inv_rho * pb.inv_rho * inv_wbar;
-                ax += visc * dvx;
-                az += visc * dvz;
-            }
-            (ax, az)
+        }
+        // per unit mass: A_b (·) / η_a for the pressure, m_b Π / w̄ for viscosity
+        let coef = if AXI {
+            let inv_wbar = 2.0 / (pa.w + pb.w);
+            pb.area * pres * inv_eta_a + pb.m * pi * inv_wbar
+        } else {
+            pb.area * pres * inv_eta_a + pb.m * pi
         };
-        let (mut ax, mut az) = (0.0, 0.0);
-        // ghosts of a body's surface: their push is that body's reaction force
-        let (mut bfx, mut bfz, mut bo) = (0.0, 0.0, super::walls::NONE);
-        ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, is_ghost, pb, dx, dz, r2| {
-            let (x, z) = pair(pb, dx, dz, r2);
-            ax += x;
-            az += z;
-            if is_ghost {
-                let body = mirrors[pb.mirror as usize].body;
-                if body != super::walls::NONE && (bo == super::walls::NONE || bo == body) {
-                    bo = body;
-                    bfx += x;
-                    bfz += z;
-                }
+        ax -= coef * gx;
+        az -= coef * gz;
+        if VISC {
+            // x_ab·∇W / (r² + η²) ≤ 0: damps the relative velocity
+            let mut visc = pb.m * mu * (pa.n + pb.n) * f * r2 * inv_r2e * pa.inv_rho * pb.inv_rho;
+            if AXI {
+                visc *= 2.0 / (pa.w + pb.w);
             }
-        });
-        *bf_o = [pa.m * bfx, pa.m * bfz];
-        *bo_o = bo;
-
-        let mut drag = 0.0;
-        if let (Some((s_real, s_ghost)), Some(ws)) = (soil, ws) {
-            let mut coupling = |pi: &SoilPoint, dx: f64, dz: f64, r2: f64, real: bool| {
-                let (wai, f) = k.w_and_grad(r2.sqrt());
-                let (cx, cz) = coupling(ctx, pa, pi, f * dx, f * dz);
-                ax += pi.area * cx * inv_eta_a;
-                az += pi.area * cz * inv_eta_a;
-                if real && pa.k_drag > 0.0 {
-                    drag += pair_coefficient(ctx, pi, pa, wai);
-                }
-            };
-            ws.each(a, &s_real.pts, &s_ghost.pts, pa.x, pa.z, r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
+            ax += visc * dvx;
+            az += visc * dvz;
         }
-        az -= g;
-        if axi {
-            let r = pa.x.abs().max(0.25 * ctx.spacing);
-            ax += pa.p / (pa.rho * r);
+        (ax, az)
+    };
+    let (mut ax, mut az) = (0.0, 0.0);
+    // ghosts of a body's surface: their push is that body's reaction force
+    let (mut bfx, mut bfz, mut bo) = (0.0, 0.0, super::walls::NONE);
+    e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, is_ghost, pb, dx, dz, r2| {
+        let (x, z) = pair(pb, dx, dz, r2);
+        ax += x;
+        az += z;
+        if is_ghost {
+            let body = e.mirrors[pb.mirror as usize].body;
+            if body != super::walls::NONE && (bo == super::walls::NONE || bo == body) {
+                bo = body;
+                bfx += x;
+                bfz += z;
+            }
         }
-        *ax_o = ax;
-        *az_o = az;
-        *drag_o = drag;
     });
+    let body_force = [pa.m * bfx, pa.m * bfz];
+
+    let mut drag = 0.0;
+    if let Some(((s_real, s_ghost), ws)) = e.soil {
+        let mut coupling = |pi: &SoilPoint, dx: f64, dz: f64, r2: f64, real: bool| {
+            let (wai, f) = k.w_and_grad(r2.sqrt());
+            let (cx, cz) = coupling(ctx, pa, pi, f * dx, f * dz);
+            ax += pi.area * cx * inv_eta_a;
+            az += pi.area * cz * inv_eta_a;
+            if real && pa.k_drag > 0.0 {
+                drag += pair_coefficient(ctx, pi, pa, wai);
+            }
+        };
+        ws.each(a, &s_real.pts, &s_ghost.pts, pa.x, pa.z, r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
+    }
+    az -= g;
+    if AXI {
+        let r = pa.x.abs().max(0.25 * ctx.spacing);
+        ax += pa.p / (pa.rho * r);
+    }
+    ParticleForce { ax, az, drag, body_force, body: bo }
 }
 
 /// Apparent-density rate of every real water particle, from the velocities

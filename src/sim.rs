@@ -988,8 +988,7 @@ impl Simulation {
             (&mut self.state.water, &self.cfg.water, &mut self.work.water_pts, &mut self.work.water_ghost)
         {
             refresh_velocities(&mut pts.pts, &mut ghost.pts, &w.vx, &w.vz, &self.cfg.walls.mirrors);
-            water_continuity(&ctx, wp, pts, ghost, &mut w.drho, &mut w.kgc, &self.state.nbr.ww, wp.packing_relax / dt);
-            (&mut w.rho, &w.drho).into_par_iter().with_min_len(2048).for_each(|(r, d)| *r += dt * d);
+            water_continuity(&ctx, wp, pts, ghost, &mut w.drho, &mut w.rho, dt, &mut w.kgc, &self.state.nbr.ww, wp.packing_relax / dt);
         }
         if let (Some(s), Some(sp), Some(pts), Some(ghost)) =
             (&mut self.state.soil, &self.cfg.soil, &mut self.work.soil_pts, &mut self.work.soil_ghost)

@@ -195,7 +195,8 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, a:
 }
 
 /// Apparent-density rate of every real water particle, from the velocities
-/// held in the points (refreshed to t_{n+½}).
+/// held in the points (refreshed to t_{n+½}), and the density advanced by it
+/// (ρ += Δt dρ/dt, in the same pass).
 /// Also returns, in `kgc`, the gradient correction of the current positions
 /// for the next step (one pass fewer per step than a separate correction pass).
 pub fn water_continuity(
@@ -204,10 +205,44 @@ pub fn water_continuity(
     water: &PointSet<WaterPoint>,
     ghost: &PointSet<WaterPoint>,
     drho: &mut [f64],
+    rho: &mut [f64],
+    dt: f64,
     kgc: &mut [[f64; 3]],
     ww: &Neighbours,
     relax_per_s: f64,
 ) {
+    let e = ContinuityIn { ctx, wp, water, ghost, ww, relax_per_s };
+    // packing relaxation and δ-SPH are fixed for a run: compiled out of the
+    // pair loop when off (same values bitwise)
+    let one: fn(&ContinuityIn, usize) -> (f64, [f64; 3]) = match (relax_per_s > 0.0, wp.delta * ctx.kernel.h * wp.tait.c0 > 0.0) {
+        (false, false) => continuity_of::<false, false>,
+        (false, true) => continuity_of::<false, true>,
+        (true, false) => continuity_of::<true, false>,
+        (true, true) => continuity_of::<true, true>,
+    };
+    (drho, rho, kgc).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (out, rho_o, kgc_o))| {
+        let (d, m) = one(&e, a);
+        *out = d;
+        *rho_o += dt * d;
+        *kgc_o = m;
+    });
+}
+
+/// Inputs of [`water_continuity`].
+struct ContinuityIn<'a> {
+    ctx: &'a Ctx<'a>,
+    wp: &'a WaterParams,
+    water: &'a PointSet<WaterPoint>,
+    ghost: &'a PointSet<WaterPoint>,
+    ww: &'a Neighbours,
+    relax_per_s: f64,
+}
+
+/// dρ/dt of particle a and its gradient correction. RELAX: packing
+/// relaxation on; DELTA: δ-SPH diffusion on.
+#[inline(always)]
+fn continuity_of<const RELAX: bool, const DELTA: bool>(e: &ContinuityIn, a: usize) -> (f64, [f64; 3]) {
+    let (ctx, wp, water, ghost, relax_per_s) = (e.ctx, e.wp, e.water, e.ghost, e.relax_per_s);
     let k = ctx.kernel;
     let r2max = k.support_sq;
     let h = k.h;
@@ -215,50 +250,46 @@ pub fn water_continuity(
     let c0_cov = wp.lattice_coverage;
     let c0 = wp.tait.c0;
     let delta_hc = wp.delta * h * c0;
-    let axi = ctx.axisymmetric;
-    (drho, kgc).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (out, kgc_o))| {
-        let pa = &water.pts[a];
-        let mut deta = 0.0;
-        let mut lap = 0.0;
-        let mut cov = 0.0;
-        let mut l = [0.0; 3];
-        let mut pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| {
-            let r = r2.sqrt();
-            let f = k.grad_factor(r);
-            if relax_per_s > 0.0 {
-                cov += pb.area * k.w(r);
-            }
-            let ml = -pb.area * f;
-            l[0] += ml * dx * dx;
-            l[1] += ml * dx * dz;
-            l[2] += ml * dz * dz;
-            // Plain kernel gradient on purpose: then dρ/dt is the rate of the
-            // kernel-sum packing and density stays tied to particle spacing; with
-            // the per-particle correction the two drift apart in flow and the
-            // water slowly overcompacts (30 % in 20 s of U-tube flow).
-            deta += pb.area * f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
-            if delta_hc > 0.0 {
-                // Laplacian of the dynamic part of ρ̃: x_ab·∇W/(r² + η²) ≤ 0.
-                // Hydrostatic difference ρ̃_b − ρ̃_a = (ρ̃ g / c²)|pair (z_a − z_b) with
-                // the Tait sound speed c = c0 (ρ̃/ρ0)³ of each particle (the linear
-                // ρ0 g/c0² drains density at depth when p/B is not small).
-                let hydro = 0.5 * (pa.hyd + pb.hyd);
-                lap -= pb.area * 2.0 * (pb.rho_i - pa.rho_i - hydro * (pa.z - pb.z)) * f * r2 / (r2 + eta2);
-            }
-        };
-        ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| pair(pb, dx, dz, r2));
-        let mut d = pa.rho * deta + pa.n * delta_hc * lap;
-        if relax_per_s > 0.0 {
-            // (the list holds the particle itself) relax towards the packing
-            // density where the support is full (ramped off between 0.97 and
-            // 0.90 C0: free surfaces)
-            let full = ((cov / c0_cov - 0.90) / 0.07).clamp(0.0, 1.0);
-            d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
+    let pa = &water.pts[a];
+    let mut deta = 0.0;
+    let mut lap = 0.0;
+    let mut cov = 0.0;
+    let mut l = [0.0; 3];
+    let mut pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| {
+        let r = r2.sqrt();
+        let f = k.grad_factor(r);
+        if RELAX {
+            cov += pb.area * k.w(r);
         }
-        if axi {
-            d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
+        let ml = -pb.area * f;
+        l[0] += ml * dx * dx;
+        l[1] += ml * dx * dz;
+        l[2] += ml * dz * dz;
+        // Plain kernel gradient on purpose: then dρ/dt is the rate of the
+        // kernel-sum packing and density stays tied to particle spacing; with
+        // the per-particle correction the two drift apart in flow and the
+        // water slowly overcompacts (30 % in 20 s of U-tube flow).
+        deta += pb.area * f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
+        if DELTA {
+            // Laplacian of the dynamic part of ρ̃: x_ab·∇W/(r² + η²) ≤ 0.
+            // Hydrostatic difference ρ̃_b − ρ̃_a = (ρ̃ g / c²)|pair (z_a − z_b) with
+            // the Tait sound speed c = c0 (ρ̃/ρ0)³ of each particle (the linear
+            // ρ0 g/c0² drains density at depth when p/B is not small).
+            let hydro = 0.5 * (pa.hyd + pb.hyd);
+            lap -= pb.area * 2.0 * (pb.rho_i - pa.rho_i - hydro * (pa.z - pb.z)) * f * r2 / (r2 + eta2);
         }
-        *out = d;
-        *kgc_o = super::gradient_correction::correction_from(l);
-    });
+    };
+    e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| pair(pb, dx, dz, r2));
+    let mut d = pa.rho * deta + pa.n * delta_hc * lap;
+    if RELAX {
+        // (the list holds the particle itself) relax towards the packing
+        // density where the support is full (ramped off between 0.97 and
+        // 0.90 C0: free surfaces)
+        let full = ((cov / c0_cov - 0.90) / 0.07).clamp(0.0, 1.0);
+        d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
+    }
+    if ctx.axisymmetric {
+        d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
+    }
+    (d, super::gradient_correction::correction_from(l))
 }

@@ -304,10 +304,10 @@ pub fn terzaghi_column(scene: &Scene) -> Result<(Column, f64), String> {
     Ok((col, z[0]))
 }
 
-/// The surface load q(t) [Pa] of the first load-controlled body of a plane
-/// strain scene: its load table [N/m] over the width where the plate overlaps
-/// the soil. Returns the history and the name of the body.
-pub fn plate_load_history(scene: &Scene) -> Result<(LoadHistory, String), String> {
+/// The first load-controlled body of a scene, its load table, and the area it
+/// loads: the width where the plate overlaps the soil (per metre in plane
+/// strain) or that annulus (r–z) [m²].
+fn load_plate(scene: &Scene) -> Result<(&crate::scene::BodySection, &[[f64; 2]], f64), String> {
     let (body, table) = scene
         .bodies
         .iter()
@@ -326,11 +326,17 @@ pub fn plate_load_history(scene: &Scene) -> Result<(LoadHistory, String), String
     if x1 <= x0 {
         return Err(format!("body `{}` does not overlap the soil in x", body.name));
     }
-    // loaded area: width per metre in plane strain [m], annulus in r–z [m²]
     let area = match scene.simulation.geometry {
         crate::scene::Geometry::PlaneStrain => x1 - x0,
         crate::scene::Geometry::Axisymmetric => std::f64::consts::PI * (x1 * x1 - x0 * x0),
     };
+    Ok((body, table, area))
+}
+
+/// The surface load q(t) [Pa] of the first load-controlled body: its load
+/// table over the area it loads. Returns the history and the name of the body.
+pub fn plate_load_history(scene: &Scene) -> Result<(LoadHistory, String), String> {
+    let (body, table, area) = load_plate(scene)?;
     let rows: Vec<[f64; 2]> = table.iter().map(|r| [r[0], r[1] / area]).collect();
     Ok((LoadHistory::from_table(&rows), body.name.clone()))
 }
@@ -341,25 +347,19 @@ pub fn plate_load_history(scene: &Scene) -> Result<(LoadHistory, String), String
 /// below 1 % once the ramp is over.
 pub const PLATE_DAMPING_RATIO: f64 = 0.4;
 
-/// Damping [N·s/m, per m in plane strain] of the first Newton load plate of a
-/// consolidation scene: PLATE_DAMPING_RATIO × 2√(k m), with k = W (M + Kf/n) / H
-/// the undrained column's stiffness under a plate of width W and m the plate's mass.
+/// Damping [N·s/m, per m in plane strain] of the load plate of a consolidation
+/// scene, which must follow Newton's law: PLATE_DAMPING_RATIO × 2√(k m), with
+/// k = A (M + Kf/n) / H the undrained column's stiffness under the loaded area A
+/// and m the plate's mass.
 pub fn plate_damping_rule(scene: &Scene) -> Result<f64, String> {
     let (col, _) = terzaghi_column(scene)?;
-    let mass = scene
-        .bodies
-        .iter()
-        .find_map(|b| match &b.motion {
-            MotionSection::Load { method: crate::scene::LoadMethod::Newton, mass_kg, .. } => Some(*mass_kg),
-            _ => None,
-        })
-        .ok_or("scene has no body with a Newton load law")?;
-    let soil = scene.soil.as_ref().ok_or("scene has no [soil]")?;
-    let x = soil.regions.first().and_then(|r| r.x_m).ok_or("soil.regions[0] must be a rectangle (x_m)")?;
-    let width = x[1] - x[0];
+    let (body, _, area) = load_plate(scene)?;
+    let MotionSection::Load { method: crate::scene::LoadMethod::Newton, mass_kg, .. } = body.motion else {
+        return Err(format!("body `{}`: the damping rule needs motion.method = \"newton\"", body.name));
+    };
     let undrained = col.constrained_modulus_pa() + col.water_bulk_modulus_pa() / col.porosity;
-    let stiffness = width * undrained / col.height_m;
-    Ok(PLATE_DAMPING_RATIO * 2.0 * (stiffness * mass).sqrt())
+    let stiffness = area * undrained / col.height_m;
+    Ok(PLATE_DAMPING_RATIO * 2.0 * (stiffness * mass_kg).sqrt())
 }
 
 /// Times at which the consolidation case compares [s].

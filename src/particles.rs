@@ -28,7 +28,6 @@ pub struct Water {
     // rates of the current step
     pub ax: Vec<f64>,
     pub az: Vec<f64>,
-    pub drho: Vec<f64>,
     // derived at each step
     /// Porosity n_a interpolated from the soil (1 in free water).
     pub porosity: Vec<f64>,
@@ -112,7 +111,7 @@ impl Water {
     }
     pub fn resize_derived(&mut self) {
         let n = self.len();
-        for v in [&mut self.ax, &mut self.az, &mut self.drho, &mut self.porosity, &mut self.pressure, &mut self.soil_sum, &mut self.drag_total] {
+        for v in [&mut self.ax, &mut self.az, &mut self.porosity, &mut self.pressure, &mut self.soil_sum, &mut self.drag_total] {
             v.resize(n, 0.0);
         }
         self.coupling_g.resize(n, [1.0, 0.0, 1.0]);
@@ -121,9 +120,34 @@ impl Water {
         self.ghost_force.resize(n, [0.0, 0.0]);
         self.ghost_body.resize(n, u32::MAX);
     }
-    /// Bytes held per particle by the state and derived arrays.
-    pub fn bytes_per_particle() -> usize {
-        4 + 8 * 16
+    /// Bytes held by the state and derived arrays. The exhaustive pattern
+    /// makes a new field a compile error here until it is counted.
+    pub fn bytes(&self) -> usize {
+        let Water {
+            id,
+            x,
+            z,
+            vx,
+            vz,
+            rho,
+            mass,
+            kgc,
+            ax,
+            az,
+            porosity,
+            pressure,
+            soil_sum,
+            coupling_g,
+            mixture,
+            ghost_force,
+            ghost_body,
+            drag_total,
+        } = self;
+        let f64s = [x, z, vx, vz, rho, mass, ax, az, porosity, pressure, soil_sum, mixture, drag_total];
+        f64s.iter().map(|v| v.capacity() * 8).sum::<usize>()
+            + (kgc.capacity() + coupling_g.capacity()) * 24
+            + ghost_force.capacity() * 16
+            + (id.capacity() + ghost_body.capacity()) * 4
     }
 }
 
@@ -158,7 +182,39 @@ impl Soil {
         }
         self.kgc.resize(n, [1.0, 0.0, 1.0]);
     }
-    pub fn bytes_per_particle() -> usize {
-        4 + 8 * 23
+    /// Bytes held by the state and derived arrays (exhaustive, as for water).
+    pub fn bytes(&self) -> usize {
+        let Soil {
+            id,
+            x,
+            z,
+            vx,
+            vz,
+            mass,
+            kgc,
+            porosity,
+            sxx,
+            szz,
+            sxz,
+            shh,
+            youngs,
+            cohesion,
+            plastic_strain,
+            ax,
+            az,
+            dn,
+            dsxx,
+            dszz,
+            dsxz,
+            dshh,
+            lambda_dot,
+            water_sum,
+            drag_total,
+        } = self;
+        let f64s = [
+            x, z, vx, vz, mass, porosity, sxx, szz, sxz, shh, youngs, cohesion, plastic_strain, ax, az, dn, dsxx, dszz, dsxz,
+            dshh, lambda_dot, water_sum, drag_total,
+        ];
+        f64s.iter().map(|v| v.capacity() * 8).sum::<usize>() + kgc.capacity() * 24 + id.capacity() * 4
     }
 }

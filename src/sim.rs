@@ -381,7 +381,8 @@ impl Simulation {
             + self.work.dv.iter().map(|v| v.capacity() * 8).sum::<usize>();
         let nb = &self.state.nbr;
         let lists = nb.ww.bytes() + nb.ss.bytes() + nb.ws.bytes() + nb.sw.bytes();
-        (w * Water::bytes_per_particle() as f64 + s * Soil::bytes_per_particle() as f64 + packed + 8.0 * n
+        let state = self.state.water.as_ref().map_or(0, Water::bytes) + self.state.soil.as_ref().map_or(0, Soil::bytes);
+        (state as f64 + packed + 8.0 * n
             + ghosts as f64
             + lists as f64
             + scratch as f64)
@@ -988,7 +989,7 @@ impl Simulation {
             (&mut self.state.water, &self.cfg.water, &mut self.work.water_pts, &mut self.work.water_ghost)
         {
             refresh_velocities(&mut pts.pts, &mut ghost.pts, &w.vx, &w.vz, &self.cfg.walls.mirrors);
-            water_continuity(&ctx, wp, pts, ghost, &mut w.drho, &mut w.rho, dt, &mut w.kgc, &self.state.nbr.ww, wp.packing_relax / dt);
+            water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &self.state.nbr.ww, wp.packing_relax / dt);
         }
         if let (Some(s), Some(sp), Some(pts), Some(ghost)) =
             (&mut self.state.soil, &self.cfg.soil, &mut self.work.soil_pts, &mut self.work.soil_ghost)

@@ -119,6 +119,8 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, a:
         let f = k.grad_factor(r);
         let (gx, gz) = corrected_pair([pa.m11, pa.m12, pa.m22], [pb.m11, pb.m12, pb.m22], f * dx, f * dz);
         let (dvx, dvz) = (pa.vx - pb.vx, pa.vz - pb.vz);
+        // ×1 in plane strain is exact, so one expression serves both forms
+        let inv_wbar = if AXI { 2.0 / (pa.w + pb.w) } else { 1.0 };
         let vdotx = dvx * dx + dvz * dz;
         let inv_r2e = 1.0 / (r2 + eta2);
         let pi = monaghan_inv(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.inv_rho + pb.inv_rho), vdotx, inv_r2e);
@@ -136,20 +138,12 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, a:
             }
         }
         // per unit mass: A_b (·) / η_a for the pressure, m_b Π / w̄ for viscosity
-        let coef = if AXI {
-            let inv_wbar = 2.0 / (pa.w + pb.w);
-            pb.area * pres * inv_eta_a + pb.m * pi * inv_wbar
-        } else {
-            pb.area * pres * inv_eta_a + pb.m * pi
-        };
+        let coef = pb.area * pres * inv_eta_a + pb.m * pi * inv_wbar;
         ax -= coef * gx;
         az -= coef * gz;
         if VISC {
             // x_ab·∇W / (r² + η²) ≤ 0: damps the relative velocity
-            let mut visc = pb.m * mu * (pa.n + pb.n) * f * r2 * inv_r2e * pa.inv_rho * pb.inv_rho;
-            if AXI {
-                visc *= 2.0 / (pa.w + pb.w);
-            }
+            let visc = pb.m * mu * (pa.n + pb.n) * f * r2 * inv_r2e * pa.inv_rho * pb.inv_rho * inv_wbar;
             ax += visc * dvx;
             az += visc * dvz;
         }
@@ -194,9 +188,8 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, a:
     ParticleForce { ax, az, drag, body_force, body: bo }
 }
 
-/// Apparent-density rate of every real water particle, from the velocities
-/// held in the points (refreshed to t_{n+½}), and the density advanced by it
-/// (ρ += Δt dρ/dt, in the same pass).
+/// Apparent density of every real water particle advanced over Δt by its
+/// rate from the velocities held in the points (refreshed to t_{n+½}).
 /// Also returns, in `kgc`, the gradient correction of the current positions
 /// for the next step (one pass fewer per step than a separate correction pass).
 pub fn water_continuity(
@@ -204,7 +197,6 @@ pub fn water_continuity(
     wp: &WaterParams,
     water: &PointSet<WaterPoint>,
     ghost: &PointSet<WaterPoint>,
-    drho: &mut [f64],
     rho: &mut [f64],
     dt: f64,
     kgc: &mut [[f64; 3]],
@@ -220,9 +212,8 @@ pub fn water_continuity(
         (true, false) => continuity_of::<true, false>,
         (true, true) => continuity_of::<true, true>,
     };
-    (drho, rho, kgc).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (out, rho_o, kgc_o))| {
+    (rho, kgc).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (rho_o, kgc_o))| {
         let (d, m) = one(&e, a);
-        *out = d;
         *rho_o += dt * d;
         *kgc_o = m;
     });

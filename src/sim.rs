@@ -104,6 +104,8 @@ pub struct Config {
     pub skin_m: f64,
     /// Drag refinement: (largest velocity residual [m/s], most iterations); None: pair formula only.
     pub drag_refine: Option<(f64, usize)>,
+    /// The drag acts on the corrected relative velocity (`soil.drag_velocity`).
+    pub drag_corrected: bool,
 }
 
 /// Wall time spent per stage [s], for reports.
@@ -145,6 +147,7 @@ struct Work {
     dv: [Vec<f64>; 4],
     corr: Vec<[f64; 3]>,
     drag: DragRefine,
+    rel: (Vec<[f64; 2]>, Vec<[f64; 2]>),
 }
 
 pub struct Simulation {
@@ -263,6 +266,7 @@ impl Simulation {
                 }
                 _ => None,
             },
+            drag_corrected: scene.soil.as_ref().is_some_and(|so| so.drag_velocity == crate::scene::DragVelocity::Corrected),
         };
         let threads = s.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
         let pool = rayon::ThreadPoolBuilder::new()
@@ -963,7 +967,17 @@ impl Simulation {
             d2.resize(w.len(), 0.0);
             d3.resize(w.len(), 0.0);
             let v = DragVelocities { soil_vx: &s.vx, soil_vz: &s.vz, water_vx: &w.vx, water_vz: &w.vz };
-            drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &self.state.nbr.sw, &self.state.nbr.ws);
+            let nb = &self.state.nbr;
+            let rel = if self.cfg.drag_corrected {
+                let (rs, rw) = &mut self.work.rel;
+                rs.resize(s.len(), [0.0; 2]);
+                rw.resize(w.len(), [0.0; 2]);
+                crate::physics::darcy_drag::soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, rs, rw);
+                Some((&rs[..], &rw[..]))
+            } else {
+                None
+            };
+            drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, rel);
             if let Some((tol, iterations)) = self.cfg.drag_refine {
                 let (nb, refine) = (&self.state.nbr, &mut self.work.drag);
                 refine.solve(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, tol, iterations);

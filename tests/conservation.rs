@@ -28,7 +28,7 @@
 mod common;
 
 use common::Lcg;
-use mudline::physics::darcy_drag::{drag_kick, DragRefine, DragVelocities};
+use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, DragRefine, DragVelocities};
 use mudline::physics::points::{PointSet, SoilPoint, WaterPoint};
 use mudline::physics::soil_rates::soil_forces;
 use mudline::physics::water_rates::water_forces;
@@ -342,8 +342,14 @@ fn all_pair_forces_in_mixture_conserve_z_momentum_axisymmetric() {
 /// Σ |m Δv|, in both components (pair impulses are equal and opposite in r–z
 /// too, the pair weight w̄ being symmetric). Run with a sand-like k = 1e-4 m/s
 /// and with the clay's k = 2e-7 m/s, where τ C/m ~ 1e4 (far past the explicit
-/// limit), with random velocities of both phases.
+/// limit), with random velocities of both phases; for both relative
+/// velocities the drag can act on (raw pair, smoothed at the same point).
 fn drag(axisymmetric: bool, permeability: f64) {
+    drag_form(axisymmetric, permeability, false);
+    drag_form(axisymmetric, permeability, true);
+}
+
+fn drag_form(axisymmetric: bool, permeability: f64, smoothed: bool) {
     let sim = randomised(Phases::Both, axisymmetric, permeability, 53);
     let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
     let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
@@ -361,7 +367,14 @@ fn drag(axisymmetric: bool, permeability: f64) {
     let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
     let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
     let nb = sim.neighbour_lists();
-    drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws);
+    let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
+    let rel = if smoothed {
+        soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, &mut rs, &mut rw);
+        Some((&rs[..], &rw[..]))
+    } else {
+        None
+    };
+    drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
     let (mut px, mut pz, mut abs) = (0.0, 0.0, 0.0);
     for (k, p) in s.pts.iter().enumerate() {
         px += p.m * ds0[k];
@@ -373,7 +386,7 @@ fn drag(axisymmetric: bool, permeability: f64) {
         pz += p.m * dw1[k];
         abs += (p.m * dw0[k]).abs() + (p.m * dw1[k]).abs();
     }
-    check(&format!("semi-implicit drag, k = {permeability:e} m/s"), (px, pz, abs), true);
+    check(&format!("semi-implicit drag, k = {permeability:e} m/s, smoothed {smoothed}"), (px, pz, abs), true);
     // and the drag totals the kick relies on are the sums of the same pair coefficients
     let cs: f64 = as_.drag.iter().sum();
     let cw: f64 = aw.drag.iter().sum();
@@ -420,7 +433,7 @@ fn refined_stiff_drag_conserves_momentum_and_solves_backward_euler() {
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
         let nb = sim.neighbour_lists();
         let ctx = sim.cfg.ctx();
-        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws);
+        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, None);
         let tol = 1e-6;
         let mut refine = DragRefine::default();
         refine.solve(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, tol, 2000);
@@ -555,4 +568,128 @@ table = [[0.0, 0.3, -0.2]]
     let (rx, rz) = ((fx + fb[0]).abs() / abs, (fz + fb[1]).abs() / abs);
     eprintln!("contact: Σ F_particles = ({fx:.4e}, {fz:.4e}) N/m, body force = ({:.4e}, {:.4e}) N/m, residual {rx:.1e}, {rz:.1e}", fb[0], fb[1]);
     assert!(rx < 1e-9 && rz < 1e-9, "contact forces on particles and body do not balance: {rx:.3e}, {rz:.3e}");
+}
+
+/// (d″) A motion both phases share is not relative motion. Soil and pore water
+/// on the same lattice sites (the scene as built, no randomising) moving with
+/// one quadratic velocity field u(x) (shear, rotation and curvature): with the
+/// corrected relative velocity the drag kick leaves every particle whose
+/// kernel sees only the mixture as it is, to round-off (on a lattice the
+/// interpolation error of a quadratic field is the same at every site, so it
+/// cancels between the two ends of a pair). The raw pair form reads the
+/// field's increments between the particles as slip and changes them by a
+/// finite amount (the spurious viscosity of the `particle` form). Both with
+/// the clay's stiff k = 2e-7 m/s; and a uniform relative velocity is dragged
+/// the same by both forms.
+#[test]
+fn a_shared_motion_is_not_dragged() {
+    let scene = Scene::from_toml(&scene_text(Phases::Both, false, 2e-7)).unwrap();
+    let sim = Simulation::new(scene).unwrap();
+    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(&sim, w, Some((s, sg)));
+    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let h = sim.cfg.ctx().kernel.h;
+    let nb = sim.neighbour_lists();
+    // the mixture block is x ∈ [−1, 1], z ∈ [−1, 0.5]; a particle 4h inside has
+    // all its pairs' ends, and their kernels, inside the mixture
+    let inside = |x: f64, z: f64| x.abs() < 1.0 - 4.0 * h && z > -1.0 + 4.0 * h && z < 0.5 - 4.0 * h;
+    let tau = 1e-3;
+    let kick = |u: &dyn Fn(f64, f64) -> [f64; 2], uw: &dyn Fn(f64, f64) -> [f64; 2], corrected: bool| {
+        let (svx, svz): (Vec<f64>, Vec<f64>) = s.pts.iter().map(|p| (u(p.x, p.z)[0], u(p.x, p.z)[1])).unzip();
+        let (wvx, wvz): (Vec<f64>, Vec<f64>) = w.pts.iter().map(|p| (uw(p.x, p.z)[0], uw(p.x, p.z)[1])).unzip();
+        let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
+        let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
+        soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, &mut rs, &mut rw);
+        let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
+        let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+        let rel = if corrected { Some((&rs[..], &rw[..])) } else { None };
+        drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
+        let inner_s: Vec<[f64; 2]> = s.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [ds0[k], ds1[k]]).collect();
+        let inner_w: Vec<[f64; 2]> = w.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [dw0[k], dw1[k]]).collect();
+        (inner_s, inner_w)
+    };
+    let max = |d: &[[f64; 2]]| d.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max);
+    let u = |x: f64, z: f64| [0.5 + 0.3 * z - 0.2 * x + 0.4 * x * z - 0.3 * z * z, -0.1 + 0.6 * x + 0.1 * z + 0.5 * x * x - 0.2 * x * z];
+    let (cs, cw) = kick(&u, &u, true);
+    let (rs, rw) = kick(&u, &u, false);
+    assert!(cs.len() >= 50 && cw.len() >= 50, "only {} / {} interior particles", cs.len(), cw.len());
+    let (c, r) = (max(&cs).max(max(&cw)), max(&rs).max(max(&rw)));
+    eprintln!("shared quadratic motion, largest drag Δv 4h inside: corrected {c:.2e} m/s, raw pairs {r:.2e} m/s");
+    assert!(c < 1e-12, "the corrected drag changes a shared motion by {c:.3e} m/s");
+    assert!(r > 1e-3, "the raw pair drag should read the shared motion's increments as slip, Δv = {r:.3e} m/s");
+    // a uniform relative velocity (water 1 m/s faster in x, on the shared field): the same
+    // velocity changes from both forms
+    let uw = |x: f64, z: f64| [u(x, z)[0] + 1.0, u(x, z)[1]];
+    let ((cs, cw), (rs, rw)) = (kick(&u, &uw, true), kick(&u, &uw, false));
+    let uniform = |a: &[[f64; 2]], b: &[[f64; 2]]| a.iter().zip(b).map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])).fold(0.0, f64::max);
+    let (raw_s, raw_w) = (kick(&|_, _| [0.0, 0.0], &|_, _| [1.0, 0.0], false).0, kick(&|_, _| [0.0, 0.0], &|_, _| [1.0, 0.0], false).1);
+    let d = uniform(&cs, &raw_s).max(uniform(&cw, &raw_w));
+    eprintln!("uniform slip on a shared motion: corrected form differs from the pure-slip kick by {d:.2e} m/s (|Δv| up to {:.3} m/s); raw form by {:.2e}", max(&cs).max(max(&cw)), uniform(&rs, &raw_s).max(uniform(&rw, &raw_w)));
+    assert!(d < 1e-12 * max(&cs).max(max(&cw)).max(1.0), "the corrected drag of a uniform slip depends on the shared motion: {d:.3e} m/s");
+}
+
+/// (d‴) The corrected drag under stiff coupling (clay k = 2e-7 m/s, τ C/m up
+/// to ~1e4) on random velocities of both phases, applied 200 times in a row
+/// without any other force: it only dissipates (the kinetic energy never
+/// rises from one kick to the next), no speed grows past the largest initial
+/// one, and the water's slip relative to the soil motion falls.
+#[test]
+fn stiff_corrected_drag_is_stable_and_dissipative() {
+    for axisymmetric in [false, true] {
+        let sim = randomised(Phases::Both, axisymmetric, 2e-7, 61);
+        let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+        let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+        let aw = water_pass(&sim, w, Some((s, sg)));
+        let as_ = soil_pass(&sim, s, Some((w, wg)));
+        let nb = sim.neighbour_lists();
+        let ctx = sim.cfg.ctx();
+        let tau = 1e-3;
+        let stiff = s.pts.iter().zip(&as_.drag).map(|(p, c)| tau * c / p.m).fold(0.0, f64::max);
+        let mut rng = Lcg(13);
+        let (mut svx, mut svz): (Vec<f64>, Vec<f64>) = (0..s.pts.len()).map(|_| (rng.sym(1.0), rng.sym(1.0))).unzip();
+        let (mut wvx, mut wvz): (Vec<f64>, Vec<f64>) = (0..w.pts.len()).map(|_| (rng.sym(1.0), rng.sym(1.0))).unzip();
+        let energy = |svx: &[f64], svz: &[f64], wvx: &[f64], wvz: &[f64]| {
+            s.pts.iter().enumerate().map(|(k, p)| p.m * (svx[k] * svx[k] + svz[k] * svz[k])).sum::<f64>()
+                + w.pts.iter().enumerate().map(|(k, p)| p.m * (wvx[k] * wvx[k] + wvz[k] * wvz[k])).sum::<f64>()
+        };
+        let vmax0 = svx.iter().chain(&svz).chain(&wvx).chain(&wvz).fold(0.0f64, |m, v| m.max(v.abs()));
+        let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
+        let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
+        let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+        let mut e = energy(&svx, &svz, &wvx, &wvz);
+        let (e0, mut slip0, mut slip) = (e, 0.0, 0.0);
+        for k in 0..200 {
+            let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
+            soil_motion_at_particles(s, w, &v, &ctx.kernel, &nb.ss, &nb.ws, &mut rs, &mut rw);
+            // rms slip: water velocity relative to the soil motion at it
+            slip = (wvx.iter().zip(&wvz).zip(&rw).map(|((x, z), r)| (x - r[0]).powi(2) + (z - r[1]).powi(2)).sum::<f64>() / w.pts.len() as f64).sqrt();
+            if k == 0 {
+                slip0 = slip;
+            }
+            drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Some((&rs, &rw)));
+            for i in 0..s.pts.len() {
+                svx[i] += ds0[i];
+                svz[i] += ds1[i];
+            }
+            for a in 0..w.pts.len() {
+                wvx[a] += dw0[a];
+                wvz[a] += dw1[a];
+            }
+            let e1 = energy(&svx, &svz, &wvx, &wvz);
+            assert!(e1 <= e * (1.0 + 1e-12), "kick {k}: kinetic energy rose from {e:.6e} to {e1:.6e}");
+            e = e1;
+            let vmax = svx.iter().chain(&svz).chain(&wvx).chain(&wvz).fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(vmax <= vmax0 * (1.0 + 1e-12), "kick {k}: a speed grew to {vmax:.4} m/s (largest initial {vmax0:.4})");
+        }
+        eprintln!(
+            "corrected stiff drag (r–z {axisymmetric}, max τ C/m = {stiff:.2e}): 200 kicks, energy {:.3} of the start, rms slip {slip0:.3e} → {slip:.3e} m/s",
+            e / e0
+        );
+        assert!(stiff > 1e3, "not stiff: τ C/m = {stiff:.3e}");
+        // (measured: the rms of v_a − ŝ(x_a) falls 9× in 200 kicks on these random
+        // fields, whose soil part is itself rough at the particle scale; the exact
+        // removal of a uniform slip is checked in `a_shared_motion_is_not_dragged`)
+        assert!(slip < slip0, "the slip grew from {slip0:.3e} to {slip:.3e} m/s");
+    }
 }

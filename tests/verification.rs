@@ -157,7 +157,12 @@ fn consolidation_axisymmetric_within_5_percent() {
 /// the relaxation both levels stay within 0.03 m (a third of Δd: the level
 /// probe is the top particle, which jitters by a fraction of a spacing) of
 /// their start, and without it the drift is larger than that — the test
-/// would notice if the relaxation stopped doing anything.
+/// would notice if the relaxation stopped doing anything. The roof's soil
+/// friction is 1.0 here, not the scene's 1000: that stick spring at the block's
+/// upstream top corner is marginally stable (measured with the corrected drag:
+/// the same 30 s run completes or blows up at 21 s depending on the step
+/// sequence; the flowing U-tube at Δd = 0.1 m stops there at 143 s with either
+/// drag form), and this test is about the water's packing.
 #[test]
 fn utube_at_rest_keeps_its_levels_with_packing_relaxation() {
     let text = std::fs::read_to_string(common::scene_path("utube.toml")).unwrap();
@@ -172,6 +177,7 @@ fn utube_at_rest_keeps_its_levels_with_packing_relaxation() {
         // the relaxation's target is the coverage of the one Δd lattice
         scene.water.as_mut().unwrap().free_water_spacing_ratio = None;
         scene.water.as_mut().unwrap().packing_relaxation = relax;
+        scene.bodies[0].soil_friction = 1.0;
         let mut sim = Simulation::new(scene).unwrap();
         let level = |sim: &Simulation| [mudline::probes::surface_level(sim, 0.5), mudline::probes::surface_level(sim, 3.5)];
         let l0 = level(&sim);

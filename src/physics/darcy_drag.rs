@@ -19,6 +19,13 @@
 //! convex combination of the old ones (no overshoot, monotone, stable for any τ);
 //! for uniform fields it is exactly backward Euler, whose fixed point is the Darcy
 //! terminal velocity Δv = Δa / (K/ρs + K/ρf).
+//!
+//! The relative velocity of a pair is by default not the raw v_a − v_i but
+//! (v_a − ŝ(x_a)) − (v_i − ŝ(x_i)), ŝ the soil velocity interpolated at each
+//! particle ([`soil_motion_at_particles`]): two particles up to 2h apart differ
+//! in velocity wherever a motion the phases share varies in space, and on the
+//! raw difference the stiff drag turned that into a viscosity of order K h²
+//! (`soil.drag_velocity`, measured in docs/spudcan.md).
 
 /// Impulse J [kg m/s] added to the soil particle of the pair (the water particle
 /// receives −J), for kick interval τ [s], pair coefficient C_ia [kg/s],
@@ -118,6 +125,52 @@ fn water_pairs(
     }
 }
 
+/// The soil velocity interpolated (Shepard, real soil) at every soil and every
+/// water particle, ŝ(x). The drag of a pair then acts on
+/// (v_a − ŝ(x_a)) − (v_i − ŝ(x_i)): the raw v_a − v_i less the increment of the
+/// soil's smooth motion between the two particles. A motion both phases share
+/// leaves nothing (exactly for a quadratic field on a common lattice: the
+/// interpolation error is the same at every site), a uniform relative velocity
+/// is taken whole, and so is a particle's own slip. On the raw v_a − v_i the
+/// drag also resists a shared motion wherever it varies within a kernel, a
+/// viscosity of order n² ρ̃f g h² / k (10⁹ Pa·s for the clay) that the pair
+/// formula caps at about ρ h²/τ and backward Euler makes exact (it locks).
+pub fn soil_motion_at_particles(
+    soil: &PointSet<SoilPoint>,
+    water: &PointSet<WaterPoint>,
+    v: &DragVelocities,
+    kernel: &crate::kernel::Wendland2D,
+    ss: &crate::neighbours::Neighbours,
+    ws: &crate::neighbours::Neighbours,
+    at_soil: &mut [[f64; 2]],
+    at_water: &mut [[f64; 2]],
+) {
+    let r2max = kernel.support_sq;
+    let interpolate = |sum: (f64, f64, f64), own: [f64; 2]| if sum.0 > 0.0 { [sum.1 / sum.0, sum.2 / sum.0] } else { own };
+    at_soil.par_iter_mut().enumerate().with_min_len(128).for_each(|(i, out)| {
+        let s = &soil.pts[i];
+        let mut sum = (0.0, 0.0, 0.0);
+        ss.each_real(i, &soil.pts, s.x, s.z, r2max, |j, q, _, _, r2| {
+            let w = q.area * kernel.w(r2.sqrt());
+            sum = (sum.0 + w, sum.1 + w * v.soil_vx[j], sum.2 + w * v.soil_vz[j]);
+        });
+        *out = interpolate(sum, [v.soil_vx[i], v.soil_vz[i]]);
+    });
+    at_water.par_iter_mut().enumerate().with_min_len(128).for_each(|(a, out)| {
+        let pa = &water.pts[a];
+        if pa.k_drag <= 0.0 {
+            *out = [v.water_vx[a], v.water_vz[a]];
+            return;
+        }
+        let mut sum = (0.0, 0.0, 0.0);
+        ws.each_real(a, &soil.pts, pa.x, pa.z, r2max, |i, q, _, _, r2| {
+            let w = q.area * kernel.w(r2.sqrt());
+            sum = (sum.0 + w, sum.1 + w * v.soil_vx[i], sum.2 + w * v.soil_vz[i]);
+        });
+        *out = interpolate(sum, [v.water_vx[a], v.water_vz[a]]);
+    });
+}
+
 /// Velocity changes of one semi-implicit drag update over τ, gathered pair by
 /// pair from both sides (real particles only; ghosts exchange no drag).
 #[allow(clippy::too_many_arguments)]
@@ -133,15 +186,26 @@ pub fn drag_kick(
     water_dv: (&mut [f64], &mut [f64]),
     sw: &crate::neighbours::Neighbours,
     ws: &crate::neighbours::Neighbours,
+    soil_motion: Option<(&[[f64; 2]], &[[f64; 2]])>,
 ) {
+    // relative velocity of the pair: raw, or less the increment of the soil's
+    // smooth motion ŝ between the two (the same value from both sides)
+    let dv = |i: usize, a: usize| match soil_motion {
+        None => (v.water_vx[a] - v.soil_vx[i], v.water_vz[a] - v.soil_vz[i]),
+        Some((si, sa)) => (
+            (v.water_vx[a] - sa[a][0]) - (v.soil_vx[i] - si[i][0]),
+            (v.water_vz[a] - sa[a][1]) - (v.soil_vz[i] - si[i][1]),
+        ),
+    };
     (soil_dv.0, soil_dv.1).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (dvx, dvz))| {
         let s = &soil.pts[i];
         let rate_s = soil_drag_total[i] / s.m;
         let (mut jx, mut jz) = (0.0, 0.0);
         soil_pairs(ctx, soil, water, sw, i, |a, pa, c| {
             let rate_a = water_drag_total[a] / pa.m;
-            jx += pair_impulse(c, tau, v.water_vx[a] - v.soil_vx[i], rate_s, rate_a);
-            jz += pair_impulse(c, tau, v.water_vz[a] - v.soil_vz[i], rate_s, rate_a);
+            let (rx, rz) = dv(i, a);
+            jx += pair_impulse(c, tau, rx, rate_s, rate_a);
+            jz += pair_impulse(c, tau, rz, rate_s, rate_a);
         });
         *dvx = jx / s.m;
         *dvz = jz / s.m;
@@ -157,8 +221,9 @@ pub fn drag_kick(
         let (mut jx, mut jz) = (0.0, 0.0);
         water_pairs(ctx, soil, water, ws, a, |i, s, c| {
             let rate_s = soil_drag_total[i] / s.m;
-            jx += pair_impulse(c, tau, v.water_vx[a] - v.soil_vx[i], rate_s, rate_a);
-            jz += pair_impulse(c, tau, v.water_vz[a] - v.soil_vz[i], rate_s, rate_a);
+            let (rx, rz) = dv(i, a);
+            jx += pair_impulse(c, tau, rx, rate_s, rate_a);
+            jz += pair_impulse(c, tau, rz, rate_s, rate_a);
         });
         *dvx = -jx / pa.m;
         *dvz = -jz / pa.m;

@@ -277,9 +277,18 @@ pub struct SoilSection {
     /// Earth pressure at rest; default 1 − sin φ.
     #[serde(default)]
     pub k0: Option<f64>,
+    /// Which relative velocity the drag of a soil–water pair acts on:
+    /// `"corrected"` (default), v_a − v_i less the increment of the soil's
+    /// smoothed velocity between the two particles, or `"particle"`, the raw
+    /// v_a − v_i, which also resists a motion the phases share wherever it
+    /// varies within a kernel (a spurious viscosity of order n² ρ̃f g h² / k).
+    #[serde(default)]
+    pub drag_velocity: DragVelocity,
     /// Largest number of conjugate-gradient iterations that refine the
     /// semi-implicit drag towards backward Euler each step (0: the pair formula
-    /// alone, exact only for relative velocities uniform over a kernel).
+    /// alone, exact only for relative velocities uniform over a kernel). Only
+    /// with `drag_velocity = "particle"`; it makes that form's spurious
+    /// viscosity exact and locks a stiff mixture.
     #[serde(default = "default_drag_iterations")]
     pub drag_iterations: u32,
     /// The refinement stops when the largest velocity residual is below this
@@ -293,6 +302,15 @@ pub struct SoilSection {
     #[serde(default = "default_soil_av_beta")]
     pub artificial_viscosity_beta: f64,
     pub regions: Vec<Region>,
+}
+
+/// The relative velocity of the Darcy drag (see `SoilSection::drag_velocity`).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DragVelocity {
+    #[default]
+    Corrected,
+    Particle,
 }
 
 fn default_drag_iterations() -> u32 {

@@ -210,6 +210,12 @@ impl Scene {
                 range("soil.k0", k0, 0.0, true, 3.0, true)?;
             }
             range("soil.drag_iterations", so.drag_iterations as f64, 0.0, true, 1000.0, true)?;
+            if so.drag_iterations > 0 && so.drag_velocity != super::DragVelocity::Particle {
+                return Err(SceneError::new(
+                    "soil.drag_iterations",
+                    "must be 0 unless soil.drag_velocity = \"particle\": the refinement solves the pair system of raw particle velocities",
+                ));
+            }
             range("soil.drag_tolerance", so.drag_tolerance, 0.0, false, 1.0, true)?;
             non_negative("soil.artificial_viscosity", so.artificial_viscosity)?;
             non_negative("soil.artificial_viscosity_beta", so.artificial_viscosity_beta)?;

@@ -19,14 +19,17 @@
 //!   (`Polygon::contains` on `body.current_shape()`);
 //! - the mass of each phase conserved exactly (every particle's mass,
 //!   matched by id, bit-identical before and after; so are the sums);
-//! - load control: under a constant load the spudcan (Newton's law) settles
-//!   where the velocity-controlled curve reaches that load, within Δd/2 of
-//!   penetration.
+//! - load control (drained sand, ignored: it creeps): under a constant load
+//!   the spudcan (Newton's law) settles where the velocity-controlled curve
+//!   reaches that load, within Δd/2 of penetration.
 //!
 //! Clay (`spudcan_clay.toml`, Case 2, k = 2e-7 m/s) at Δd = 0.5 m, 1,000 steps:
 //! stable at the CFL step, which is ~10⁴ times the explicit drag limit
 //! (reports Δt and the share of wall time spent in the semi-implicit drag),
 //! and the pore water moving with the skeleton (only Darcy seepage).
+//! Clay load control: a constant load (the 0.5 m/s curve's force at d/D 0.3)
+//! settles within 60 s (passes) and where the curve reaches it (ignored: it
+//! settles deeper, by the amount in the reason).
 
 mod common;
 
@@ -110,24 +113,25 @@ struct VelocityRun {
 
 fn sand_velocity_run() -> &'static VelocityRun {
     static RUN: OnceLock<VelocityRun> = OnceLock::new();
-    RUN.get_or_init(|| velocity_run(sand_scene()))
+    RUN.get_or_init(|| velocity_run(sand_scene(), SAND_END_S))
 }
 
 fn drained_sand_velocity_run() -> &'static VelocityRun {
     static RUN: OnceLock<VelocityRun> = OnceLock::new();
-    RUN.get_or_init(|| velocity_run(drained_sand_scene()))
+    RUN.get_or_init(|| velocity_run(drained_sand_scene(), SAND_END_S))
 }
 
-fn velocity_run(scene: Scene) -> VelocityRun {
+fn velocity_run(scene: Scene, end_s: f64) -> VelocityRun {
     let k_m_s = scene.soil.as_ref().unwrap().permeability_m_s;
+    let dd = scene.simulation.spacing_m;
     let mut sim = Simulation::new(scene).unwrap();
     let masses_before = masses(&sim);
     let t0 = std::time::Instant::now();
     let mut curve = Vec::new();
     let mut found = Vec::new();
     let mut k = 1;
-    while sim.time_s() < SAND_END_S - 1e-9 {
-        sim.advance_to((0.1 * k as f64).min(SAND_END_S)).unwrap_or_else(|e| panic!("sand run stopped: {e}"));
+    while sim.time_s() < end_s - 1e-9 {
+        sim.advance_to((0.1 * k as f64).min(end_s)).unwrap_or_else(|e| panic!("velocity-controlled run stopped: {e}"));
         k += 1;
         let d = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::PenetrationOverDiameter);
         let r = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::Resistance);
@@ -140,7 +144,7 @@ fn velocity_run(scene: Scene) -> VelocityRun {
         }
     }
     eprintln!(
-        "sand Δd = {SAND_DD} m, k = {k_m_s:e} m/s: {} particles, {} steps to t = {:.2} s (d/D = {:.3}), {:.1} s wall",
+        "velocity control, Δd = {dd} m, k = {k_m_s:e} m/s: {} particles, {} steps to t = {:.2} s (d/D = {:.3}), {:.1} s wall",
         sim.particle_count(),
         sim.steps(),
         sim.time_s(),
@@ -257,7 +261,8 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// 0.08–0.12 m/s from 8.5 to 13 s at d/D 0.18–0.25, then runs away to the
 /// 0.2 m/s limit), which points at the particle-scale slip of the pore water
 /// (see `clay_pore_water_moves_with_the_skeleton`) rather than Darcy drainage
-/// (docs/spudcan.md, sand).
+/// (docs/spudcan.md, sand). (All measured with the raw pair drag, before
+/// `soil.drag_velocity = "corrected"`; clay load control, below, settles.)
 #[test]
 #[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.52e7 N (velocity curve at d/D = 0.2, \
             d = 1.14 m): not settled after 11.1 s, d = 1.40 m, still 0.09–0.14 m/s, resistance 1.435e7 N \
@@ -266,18 +271,59 @@ fn sand_load_control_settles_on_the_velocity_curve() {
     let run = drained_sand_velocity_run();
     let scene = drained_sand_scene();
     let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
-    // the load where the curve crosses d/D = 0.2
-    let target = 0.2;
-    let k = run.curve.iter().position(|c| c.0 >= target).unwrap();
-    let (a, b) = (run.curve[k - 1], run.curve[k]);
-    let load = a.2 + (b.2 - a.2) * (target - a.0) / (b.0 - a.0);
-    // where the curve first reaches that load (the same point unless the curve dips)
-    let j = run.curve.iter().position(|c| c.2 >= load).unwrap();
-    let (a, b) = (run.curve[j - 1], run.curve[j]);
-    let d_curve = (a.0 + (b.0 - a.0) * (load - a.2) / (b.2 - a.2)) * diameter_m;
-
-    let mut scene = drained_sand_scene();
+    let (load, d_curve) = load_at(&run.curve, 0.2, diameter_m);
     let e = scene.soil.as_ref().unwrap().youngs_modulus_pa;
+    // time to get there at 0.2 m/s, plus 3 s to settle
+    let t_end = (d_curve + 0.54) / 0.2 + 3.0;
+    let lc = load_control_run(scene, load, e, 0.2, t_end);
+    let (d_settled, vmax, _) = lc.last_seconds(1.0);
+    eprintln!("load {load:.4e} N: curve reaches it at d = {d_curve:.3} m; settled at d = {d_settled:.3} m, max |v| over the last 1 s {vmax:.2e} m/s");
+    assert!(vmax < 0.01 * 0.2, "the spudcan has not settled: |v| up to {vmax:.3e} m/s over the last second");
+    assert!(
+        (d_settled - d_curve).abs() <= 0.5 * SAND_DD,
+        "settled at d = {d_settled:.3} m, the velocity curve reaches the load at d = {d_curve:.3} m (tolerance {} m)",
+        0.5 * SAND_DD
+    );
+}
+
+/// The load where a velocity-controlled curve crosses d/D = `at`, and the
+/// penetration [m] where the curve first reaches that load (the same point
+/// unless the curve dips before it).
+fn load_at(curve: &[(f64, f64, f64)], at: f64, diameter_m: f64) -> (f64, f64) {
+    let k = curve.iter().position(|c| c.0 >= at).expect("the curve reaches the depth");
+    let (a, b) = (curve[k - 1], curve[k]);
+    let load = a.2 + (b.2 - a.2) * (at - a.0) / (b.0 - a.0);
+    let j = curve.iter().position(|c| c.2 >= load).unwrap();
+    let (a, b) = (curve[j - 1], curve[j]);
+    (load, (a.0 + (b.0 - a.0) * (load - a.2) / (b.2 - a.2)) * diameter_m)
+}
+
+/// A load-controlled run: (t [s], penetration [m], velocity [m/s], resistance force [N]) every 0.1 s.
+struct LoadRun(Vec<(f64, f64, f64, f64)>);
+
+impl LoadRun {
+    /// Over the last `s` seconds: mean penetration [m], largest |v| [m/s], mean resistance force [N].
+    fn last_seconds(&self, s: f64) -> (f64, f64, f64) {
+        let t_end = self.0.last().unwrap().0;
+        let last: Vec<_> = self.0.iter().filter(|h| h.0 > t_end - s - 1e-9).collect();
+        let n = last.len() as f64;
+        (last.iter().map(|h| h.1).sum::<f64>() / n, last.iter().map(|h| h.2.abs()).fold(0.0, f64::max), last.iter().map(|h| h.3).sum::<f64>() / n)
+    }
+
+    /// Mean speed over the last `s` seconds: |Δ penetration| / Δt [m/s].
+    fn mean_speed(&self, s: f64) -> f64 {
+        let b = self.0.last().unwrap();
+        let a = self.0.iter().find(|h| h.0 >= b.0 - s - 1e-9).unwrap();
+        (b.1 - a.1).abs() / (b.0 - a.0)
+    }
+}
+
+/// The scene's spudcan under a constant downward load, Newton's law with
+/// 1e5 kg and 2√(E D m) of damping (E the Young's modulus given, m the mass:
+/// critical for the mass on a soil spring of stiffness ~E D), approaching at
+/// most at `max_speed_m_s`, until `t_end`.
+fn load_control_run(mut scene: Scene, load: f64, e: f64, max_speed_m_s: f64, t_end: f64) -> LoadRun {
+    let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
     let mass = 1.0e5;
     scene.bodies[0].motion = MotionSection::Load {
         table: vec![[0.0, load]],
@@ -285,10 +331,8 @@ fn sand_load_control_settles_on_the_velocity_curve() {
         gain: 0.01,
         mass_kg: mass,
         damping_n_s_m: 2.0 * (e * diameter_m * mass).sqrt(),
-        max_speed_m_s: 0.2,
+        max_speed_m_s,
     };
-    // time to get there at 0.2 m/s, plus 3 s to settle
-    let t_end = (d_curve + 0.54) / 0.2 + 3.0;
     let mut sim = Simulation::new(scene).unwrap();
     let mut hist = Vec::new();
     let mut k = 1;
@@ -300,24 +344,78 @@ fn sand_load_control_settles_on_the_velocity_curve() {
         let f = mudline::probes::spudcan(&sim, 0, mudline::scene::SpudcanQuantity::ResistanceForce);
         hist.push((sim.time_s(), d, v, f));
     }
-    let last_s: Vec<_> = hist.iter().filter(|h| h.0 > t_end - 1.0 - 1e-9).collect();
-    let vmax = last_s.iter().map(|h| h.2.abs()).fold(0.0, f64::max);
-    let d_settled = last_s.iter().map(|h| h.1).sum::<f64>() / last_s.len() as f64;
-    let f_mean = last_s.iter().map(|h| h.3).sum::<f64>() / last_s.len() as f64;
-    for h in hist.iter().step_by(10) {
+    for h in hist.iter().step_by(20) {
         eprintln!("load control t = {:5.1} s: penetration {:.3} m, velocity {:+.4} m/s, resistance force {:.3e} N", h.0, h.1, h.2, h.3);
     }
-    eprintln!(
-        "load {load:.4e} N: curve reaches it at d = {d_curve:.3} m (d/D = {:.4}); settled at d = {d_settled:.3} m \
-         (d/D = {:.4}), max |v| over the last 1 s {vmax:.2e} m/s, mean resistance force {f_mean:.4e} N",
-        d_curve / diameter_m,
-        d_settled / diameter_m
-    );
-    assert!(vmax < 0.01 * 0.2, "the spudcan has not settled: |v| up to {vmax:.3e} m/s over the last second");
+    LoadRun(hist)
+}
+
+/// Clay (Case 2, the scene as it is: k = 2e-7 m/s, corrected drag), Δd = 0.5 m:
+/// the velocity-controlled curve at the scene's 0.5 m/s to t = 16.5 s
+/// (d/D ≈ 0.49), then a constant load equal to that curve's resistance force
+/// at d/D = 0.3, applied from the start (the spudcan falls at up to 0.5 m/s
+/// until the clay carries it), for 60 s.
+struct ClayLoadControl {
+    load: f64,
+    d_curve: f64,
+    diameter_m: f64,
+    run: LoadRun,
+}
+
+fn clay_load_control() -> &'static ClayLoadControl {
+    static RUN: OnceLock<ClayLoadControl> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let mut scene = common::scene("spudcan_clay.toml");
+        scene.simulation.spacing_m = 0.5;
+        let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
+        let curve = velocity_run(scene.clone(), 16.5).curve;
+        let (load, d_curve) = load_at(&curve, 0.3, diameter_m);
+        // E at the depth of the tip there
+        let so = scene.soil.as_ref().unwrap();
+        let e = so.youngs_modulus_pa + so.youngs_modulus_gradient_pa_m * (d_curve + 2.0);
+        let run = load_control_run(scene, load, e, 0.5, 60.0);
+        let (d, v, f) = run.last_seconds(5.0);
+        eprintln!(
+            "clay: load {load:.4e} N, the velocity curve reaches it at d = {d_curve:.3} m (d/D = {:.4}); under load control \
+             d = {d:.3} m (d/D = {:.4}) over the last 5 s, max |v| {v:.2e} m/s, resistance force {f:.4e} N",
+            d_curve / diameter_m,
+            d / diameter_m
+        );
+        ClayLoadControl { load, d_curve, diameter_m, run }
+    })
+}
+
+/// Clay under a constant load settles: over the last 5 s of the 60 s run the
+/// spudcan moves on average at most 1 % of its 0.5 m/s approach speed
+/// (penetration change over the 5 s; the sampled velocity jitters by a few
+/// mm/s about zero, measured up to 4.6e-3 m/s, while the penetration changed
+/// by 4 mm in the last 8 s), and the clay carries the load (mean resistance
+/// force within 2 % of it: what the Newton law's damper takes at 1 % of the
+/// approach speed, c v / load ≈ 0.3 %, plus the probe's noise).
+#[test]
+fn clay_load_control_settles() {
+    let c = clay_load_control();
+    let (_, vmax, f) = c.run.last_seconds(5.0);
+    let v = c.run.mean_speed(5.0);
+    eprintln!("clay load control, last 5 s: mean speed {v:.2e} m/s, largest sampled |v| {vmax:.2e} m/s");
+    assert!(v < 0.01 * 0.5, "the spudcan has not settled: it moved at {v:.3e} m/s on average over the last 5 s");
+    assert!((f - c.load).abs() <= 0.02 * c.load, "settled on {f:.4e} N, the load is {:.4e} N", c.load);
+}
+
+/// …and where the velocity-controlled curve reaches that load, within Δd/2.
+#[test]
+#[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.40e7 N) settles at \
+            d/D 0.388, 1.10 m (0.088 D) deeper (tol Δd/2 = 0.25 m); not the rate: a 0.1 m/s curve reaches 1.5e7 N \
+            at the same d/D ≈ 0.31 as the 0.5 m/s one, and that load settles at d/D 0.41"]
+fn clay_load_control_settles_on_the_velocity_curve() {
+    let c = clay_load_control();
+    let (d, _, _) = c.run.last_seconds(5.0);
     assert!(
-        (d_settled - d_curve).abs() <= 0.5 * SAND_DD,
-        "settled at d = {d_settled:.3} m, the velocity curve reaches the load at d = {d_curve:.3} m (tolerance {} m)",
-        0.5 * SAND_DD
+        (d - c.d_curve).abs() <= 0.25,
+        "settled at d = {d:.3} m (d/D {:.4}), the velocity curve reaches the load at d = {:.3} m (d/D {:.4}); tolerance 0.25 m",
+        d / c.diameter_m,
+        c.d_curve,
+        c.d_curve / c.diameter_m
     );
 }
 

@@ -64,10 +64,9 @@ fn consolidation(dd: f64) -> &'static mudline::verify::Evaluation {
 }
 
 /// Terzaghi consolidation for the plate's load table, 5 % of q, Δd = 1.0 m
-/// (ten particles over the column's height).
+/// (ten particles over the column's height). Measured 0.0478 with the
+/// corrected drag (0.0508 with the raw pair drag, when this test was ignored).
 #[test]
-#[ignore = "misses target: measured 0.0508 of q at Δd = 1.0 m (tol 0.05), worst at t = 2 s (SPH below \
-            Terzaghi: the coarse column drains early); 0.0138 at 0.5 m and 0.0049 at 0.25 m pass"]
 fn consolidation_coarse_within_5_percent() {
     let ev = consolidation(1.0);
     assert!(ev.errors[0] <= 0.05, "consolidation error at Δd = 1.0 m: {:.4} of q (tolerance 0.05): {}", ev.errors[0], ev.note);

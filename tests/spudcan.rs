@@ -580,8 +580,9 @@ fn clay_stable_at_the_cfl_step() {
 /// 1.2 s run. Tolerance: ten times that, 1.2e-4 m, everywhere in the clay.
 #[test]
 #[ignore = "solver misses target: in 1.2 s pore water separates from the clay skeleton (k = 2e-7 m/s) by up to \
-            6.3e-2 m within D/2 + 2 m of the axis (rms 7.0e-3 m; worst on the axis 0.75 m below the mudline) and 4.0e-3 m \
-            beyond (rms 2.9e-4 m, worst in the top row at r = 8.25 m), against a Darcy bound of 1.2e-5 m (tol 1.2e-4 m)"]
+            6.8e-2 m within D/2 + 2 m of the axis (rms 6.1e-3 m; worst on the axis 0.75 m below the mudline) and 2.5e-3 m \
+            beyond (rms 1.4e-4 m, worst in the top row at r = 8.25 m), against a Darcy bound of 1.2e-5 m (tol 1.2e-4 m); \
+            raw pair drag before: 6.3e-2 / 4.0e-3 m"]
 fn clay_pore_water_moves_with_the_skeleton() {
     let r = clay_run();
     let tol = 10.0 * r.darcy_m;

@@ -24,7 +24,7 @@ use crate::grid::{CellGrid, CellIndex};
 use crate::neighbours::Neighbours;
 use crate::kernel::Wendland2D;
 use crate::particles::{Soil, Water};
-use crate::physics::darcy_drag::{drag_kick, volume_coefficient, DragRefine, DragVelocities};
+use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, volume_coefficient, DragRefine, DragVelocities};
 use crate::physics::drucker_prager::{moduli, DruckerPrager};
 use crate::physics::eos::Tait;
 use crate::physics::gradient_correction;
@@ -147,7 +147,8 @@ struct Work {
     dv: [Vec<f64>; 4],
     corr: Vec<[f64; 3]>,
     drag: DragRefine,
-    rel: (Vec<[f64; 2]>, Vec<[f64; 2]>),
+    /// The soil's smoothed velocity at each soil and water particle (corrected drag).
+    soil_motion: (Vec<[f64; 2]>, Vec<[f64; 2]>),
 }
 
 pub struct Simulation {
@@ -968,16 +969,16 @@ impl Simulation {
             d3.resize(w.len(), 0.0);
             let v = DragVelocities { soil_vx: &s.vx, soil_vz: &s.vz, water_vx: &w.vx, water_vz: &w.vz };
             let nb = &self.state.nbr;
-            let rel = if self.cfg.drag_corrected {
-                let (rs, rw) = &mut self.work.rel;
-                rs.resize(s.len(), [0.0; 2]);
-                rw.resize(w.len(), [0.0; 2]);
-                crate::physics::darcy_drag::soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, rs, rw);
-                Some((&rs[..], &rw[..]))
+            let soil_motion = if self.cfg.drag_corrected {
+                let (at_s, at_w) = &mut self.work.soil_motion;
+                at_s.resize(s.len(), [0.0; 2]);
+                at_w.resize(w.len(), [0.0; 2]);
+                soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, at_s, at_w);
+                Some((&at_s[..], &at_w[..]))
             } else {
                 None
             };
-            drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, rel);
+            drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, soil_motion);
             if let Some((tol, iterations)) = self.cfg.drag_refine {
                 let (nb, refine) = (&self.state.nbr, &mut self.work.drag);
                 refine.solve(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, tol, iterations);

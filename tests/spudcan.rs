@@ -405,8 +405,9 @@ fn clay_load_control_settles() {
 /// …and where the velocity-controlled curve reaches that load, within Δd/2.
 #[test]
 #[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.40e7 N) settles at \
-            d/D 0.388, 1.10 m (0.088 D) deeper (tol Δd/2 = 0.25 m); not the rate: a 0.1 m/s curve reaches 1.5e7 N \
-            at the same d/D ≈ 0.31 as the 0.5 m/s one, and that load settles at d/D 0.41"]
+            d/D 0.388, 1.10 m (0.088 D) deeper (tol Δd/2 = 0.25 m): under the held load the excess pore pressure \
+            below the base dissipates (113 → 25–48 kPa in 45 s) at any k (2e-9 m/s the same), a numerical drainage \
+            (docs/spudcan.md); not the rate: a 0.1 m/s curve reaches 1.5e7 N at the same d/D ≈ 0.31 as the 0.5 m/s one"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let c = clay_load_control();
     let (d, _, _) = c.run.last_seconds(5.0);

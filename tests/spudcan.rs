@@ -182,7 +182,7 @@ fn sand_resistance_rises_with_depth() {
 }
 
 #[test]
-#[ignore = "misses target: measured mean resistance 1.237 MPa at d/D ∈ [0.25, 0.30] (Δd = 0.5 m), above the ISO \
+#[ignore = "misses target: measured mean resistance 1.162 MPa at d/D ∈ [0.25, 0.30] (Δd = 0.5 m; 1.237 with the raw pair drag), above the ISO \
             19905-1 band [0.523, 1.024] MPa (φ − 5° = 26.5°, φ = 31.5°)"]
 fn sand_resistance_within_iso_band() {
     let run = sand_velocity_run();
@@ -266,7 +266,8 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 #[test]
 #[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.52e7 N (velocity curve at d/D = 0.2, \
             d = 1.14 m): not settled after 11.1 s, d = 1.40 m, still 0.09–0.14 m/s, resistance 1.435e7 N \
-            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m): the resistance is rate dependent; undrained (k = 1e-7) it creeps too"]
+            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m): the resistance is rate dependent; undrained (k = 1e-7) it creeps too \
+            (measured with the raw pair drag, not rerun)"]
 fn sand_load_control_settles_on_the_velocity_curve() {
     let run = drained_sand_velocity_run();
     let scene = drained_sand_scene();

@@ -980,7 +980,7 @@ impl Simulation {
             };
             drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, soil_motion);
             if let Some((tol, iterations)) = self.cfg.drag_refine {
-                let (nb, refine) = (&self.state.nbr, &mut self.work.drag);
+                let refine = &mut self.work.drag;
                 refine.solve(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, tol, iterations);
             }
             (&mut s.vx, &mut s.vz).into_par_iter().zip((&*d0, &*d1)).with_min_len(2048).for_each(|((vx, vz), (a, b))| {

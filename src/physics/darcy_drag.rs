@@ -145,29 +145,28 @@ pub fn soil_motion_at_particles(
     at_soil: &mut [[f64; 2]],
     at_water: &mut [[f64; 2]],
 ) {
-    let r2max = kernel.support_sq;
-    let interpolate = |sum: (f64, f64, f64), own: [f64; 2]| if sum.0 > 0.0 { [sum.1 / sum.0, sum.2 / sum.0] } else { own };
+    // Shepard mean of the real soil velocities in particle k's list `nbr`
+    // (its own velocity if the list holds no soil)
+    let interpolate = |nbr: &crate::neighbours::Neighbours, k: usize, x: f64, z: f64, own: [f64; 2]| {
+        let (mut sw, mut sx, mut sz) = (0.0, 0.0, 0.0);
+        nbr.each_real(k, &soil.pts, x, z, kernel.support_sq, |j, q, _, _, r2| {
+            let w = q.area * kernel.w(r2.sqrt());
+            (sw, sx, sz) = (sw + w, sx + w * v.soil_vx[j], sz + w * v.soil_vz[j]);
+        });
+        if sw > 0.0 {
+            [sx / sw, sz / sw]
+        } else {
+            own
+        }
+    };
     at_soil.par_iter_mut().enumerate().with_min_len(128).for_each(|(i, out)| {
         let s = &soil.pts[i];
-        let mut sum = (0.0, 0.0, 0.0);
-        ss.each_real(i, &soil.pts, s.x, s.z, r2max, |j, q, _, _, r2| {
-            let w = q.area * kernel.w(r2.sqrt());
-            sum = (sum.0 + w, sum.1 + w * v.soil_vx[j], sum.2 + w * v.soil_vz[j]);
-        });
-        *out = interpolate(sum, [v.soil_vx[i], v.soil_vz[i]]);
+        *out = interpolate(ss, i, s.x, s.z, [v.soil_vx[i], v.soil_vz[i]]);
     });
     at_water.par_iter_mut().enumerate().with_min_len(128).for_each(|(a, out)| {
         let pa = &water.pts[a];
-        if pa.k_drag <= 0.0 {
-            *out = [v.water_vx[a], v.water_vz[a]];
-            return;
-        }
-        let mut sum = (0.0, 0.0, 0.0);
-        ws.each_real(a, &soil.pts, pa.x, pa.z, r2max, |i, q, _, _, r2| {
-            let w = q.area * kernel.w(r2.sqrt());
-            sum = (sum.0 + w, sum.1 + w * v.soil_vx[i], sum.2 + w * v.soil_vz[i]);
-        });
-        *out = interpolate(sum, [v.water_vx[a], v.water_vz[a]]);
+        let own = [v.water_vx[a], v.water_vz[a]];
+        *out = if pa.k_drag > 0.0 { interpolate(ws, a, pa.x, pa.z, own) } else { own };
     });
 }
 

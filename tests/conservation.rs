@@ -623,7 +623,7 @@ fn a_shared_motion_is_not_dragged() {
     let uw = |x: f64, z: f64| [u(x, z)[0] + 1.0, u(x, z)[1]];
     let ((cs, cw), (rs, rw)) = (kick(&u, &uw, true), kick(&u, &uw, false));
     let uniform = |a: &[[f64; 2]], b: &[[f64; 2]]| a.iter().zip(b).map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])).fold(0.0, f64::max);
-    let (raw_s, raw_w) = (kick(&|_, _| [0.0, 0.0], &|_, _| [1.0, 0.0], false).0, kick(&|_, _| [0.0, 0.0], &|_, _| [1.0, 0.0], false).1);
+    let (raw_s, raw_w) = kick(&|_, _| [0.0, 0.0], &|_, _| [1.0, 0.0], false);
     let d = uniform(&cs, &raw_s).max(uniform(&cw, &raw_w));
     eprintln!("uniform slip on a shared motion: corrected form differs from the pure-slip kick by {d:.2e} m/s (|Δv| up to {:.3} m/s); raw form by {:.2e}", max(&cs).max(max(&cw)), uniform(&rs, &raw_s).max(uniform(&rw, &raw_w)));
     assert!(d < 1e-12 * max(&cs).max(max(&cw)).max(1.0), "the corrected drag of a uniform slip depends on the shared motion: {d:.3e} m/s");

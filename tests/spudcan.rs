@@ -366,8 +366,7 @@ struct ClayLoadControl {
 fn clay_load_control() -> &'static ClayLoadControl {
     static RUN: OnceLock<ClayLoadControl> = OnceLock::new();
     RUN.get_or_init(|| {
-        let mut scene = common::scene("spudcan_clay.toml");
-        scene.simulation.spacing_m = 0.5;
+        let scene = clay_scene();
         let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
         let curve = velocity_run(scene.clone(), 16.5).curve;
         let (load, d_curve) = load_at(&curve, 0.3, diameter_m);
@@ -421,6 +420,13 @@ fn clay_load_control_settles_on_the_velocity_curve() {
     );
 }
 
+/// The clay scene (Case 2) at the CI spacing Δd = 0.5 m.
+fn clay_scene() -> Scene {
+    let mut scene = common::scene("spudcan_clay.toml");
+    scene.simulation.spacing_m = 0.5;
+    scene
+}
+
 /// What the clay run measured.
 struct ClayRun {
     steps: u64,
@@ -446,8 +452,7 @@ struct ClayRun {
 fn clay_run() -> &'static ClayRun {
     static RUN: OnceLock<ClayRun> = OnceLock::new();
     RUN.get_or_init(|| {
-        let mut scene = common::scene("spudcan_clay.toml");
-        scene.simulation.spacing_m = 0.5;
+        let scene = clay_scene();
         let so = scene.soil.clone().unwrap();
         let wa = scene.water.clone().unwrap();
         let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };

@@ -32,7 +32,7 @@ use crate::physics::points::{refresh_velocities, Ctx, PointSet, SoilParams, Soil
 use crate::physics::porosity::{soil_water_cover, water_porosity};
 use crate::physics::soil_rates::{soil_forces, soil_strain_rates, SoilRatesOut, SoilStressIn};
 use crate::physics::walls::{MirrorParams, Walls};
-use crate::physics::water_rates::{water_continuity, water_forces};
+use crate::physics::water_rates::{density_gradient, water_continuity, water_forces};
 use crate::scene::{Geometry, MotionSection, Scene, SceneError, ShapeSection};
 use crate::structures::body::SpudcanDims;
 use crate::structures::contact::contact_force;
@@ -149,6 +149,8 @@ struct Work {
     drag: DragRefine,
     /// The soil's smoothed velocity at each soil and water particle (corrected drag).
     soil_motion: (Vec<[f64; 2]>, Vec<[f64; 2]>),
+    /// Renormalised density gradients (linear δ-SPH).
+    rho_grad: Vec<[f64; 2]>,
 }
 
 pub struct Simulation {
@@ -217,6 +219,7 @@ impl Simulation {
             tait: Tait::new(w.density_kg_m3, w.sound_speed_m_s),
             viscosity: w.viscosity_pa_s,
             delta: w.delta_sph,
+            delta_linear: w.delta_sph_form == crate::scene::DeltaSphForm::Linear,
             av_alpha: w.artificial_viscosity,
             av_beta: w.artificial_viscosity_beta,
             ap_eps: w.artificial_pressure,
@@ -643,6 +646,8 @@ impl Simulation {
                     area: mass[a] / (wr * rho),
                     inv_rho: 1.0 / rho,
                     hyd: rho_i * g / (c * c),
+                    gx: 0.0,
+                    gz: 0.0,
                     k_drag: k_vol.map(|(k, rho0)| volume_coefficient(n, rho0, g, k)).unwrap_or(0.0),
                     s_real: soil_sum[a],
                     chi: mixture[a],
@@ -1004,6 +1009,9 @@ impl Simulation {
             (&mut self.state.water, &self.cfg.water, &mut self.work.water_pts, &mut self.work.water_ghost)
         {
             refresh_velocities(&mut pts.pts, &mut ghost.pts, &w.vx, &w.vz, &self.cfg.walls.mirrors);
+            if wp.delta_linear {
+                density_gradient(&ctx, pts, ghost, &mut self.work.rho_grad, &self.cfg.walls.mirrors, &self.state.nbr.ww);
+            }
             water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &self.state.nbr.ww, wp.packing_relax / dt);
         }
         if let (Some(s), Some(sp), Some(pts), Some(ghost)) =

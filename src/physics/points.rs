@@ -102,6 +102,9 @@ pub struct WaterPoint {
     pub inv_rho: f64,
     /// ρ̃ g / c(ρ̃)²: the hydrostatic density gradient for δ-SPH [kg/m⁴].
     pub hyd: f64,
+    /// Renormalised gradient of ρ̃ less its hydrostatic part (linear δ-SPH) [kg/m⁴].
+    pub gx: f64,
+    pub gz: f64,
     /// Drag coefficient per volume K = n² ρ̃f g / k (0 outside soil) [kg/(m³ s)].
     pub k_drag: f64,
     /// Σ over real soil of A W (drag normalisation).
@@ -305,6 +308,8 @@ pub struct WaterParams {
     pub viscosity: f64,
     /// δ of δ-SPH.
     pub delta: f64,
+    /// δ-SPH of the linear form (renormalised density gradients subtracted).
+    pub delta_linear: bool,
     pub av_alpha: f64,
     pub av_beta: f64,
     /// ε of the artificial pressure.

@@ -206,16 +206,61 @@ pub fn water_continuity(
     let e = ContinuityIn { ctx, wp, water, ghost, ww, relax_per_s };
     // packing relaxation and δ-SPH are fixed for a run: compiled out of the
     // pair loop when off (same values bitwise)
-    let one: fn(&ContinuityIn, usize) -> (f64, [f64; 3]) = match (relax_per_s > 0.0, wp.delta * ctx.kernel.h * wp.tait.c0 > 0.0) {
-        (false, false) => continuity_of::<false, false>,
-        (false, true) => continuity_of::<false, true>,
-        (true, false) => continuity_of::<true, false>,
-        (true, true) => continuity_of::<true, true>,
+    let delta_on = wp.delta * ctx.kernel.h * wp.tait.c0 > 0.0;
+    let one: fn(&ContinuityIn, usize) -> (f64, [f64; 3]) = match (relax_per_s > 0.0, delta_on, wp.delta_linear) {
+        (false, false, _) => continuity_of::<false, false, false>,
+        (false, true, false) => continuity_of::<false, true, false>,
+        (false, true, true) => continuity_of::<false, true, true>,
+        (true, false, _) => continuity_of::<true, false, false>,
+        (true, true, false) => continuity_of::<true, true, false>,
+        (true, true, true) => continuity_of::<true, true, true>,
     };
     (rho, kgc).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (rho_o, kgc_o))| {
         let (d, m) = one(&e, a);
         *rho_o += dt * d;
         *kgc_o = m;
+    });
+}
+
+/// Renormalised gradient of the dynamic part of ρ̃ (ρ̃ less its hydrostatic
+/// profile) at each water particle, L⁻¹ Σ_b A_b (ρ̃_b − ρ̃_a − ρ̃ g/c² (z_a − z_b)) ∇_a W_ab,
+/// for the linear δ-SPH form; written into the points, mirrored onto the ghosts.
+pub fn density_gradient(
+    ctx: &Ctx,
+    water: &mut PointSet<WaterPoint>,
+    ghost: &mut PointSet<WaterPoint>,
+    out: &mut Vec<[f64; 2]>,
+    mirrors: &[super::walls::Mirror],
+    ww: &Neighbours,
+) {
+    let k = ctx.kernel;
+    let r2max = k.support_sq;
+    out.resize(water.pts.len(), [0.0; 2]);
+    {
+        let (water, ghost) = (&*water, &*ghost);
+        out.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, o)| {
+            let pa = &water.pts[a];
+            let (mut gx, mut gz) = (0.0, 0.0);
+            let mut l = [0.0; 3];
+            ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| {
+                let f = k.grad_factor(r2.sqrt());
+                let ml = -pb.area * f;
+                l[0] += ml * dx * dx;
+                l[1] += ml * dx * dz;
+                l[2] += ml * dz * dz;
+                let d = pb.area * f * (pb.rho_i - pa.rho_i - 0.5 * (pa.hyd + pb.hyd) * (pa.z - pb.z));
+                gx += d * dx;
+                gz += d * dz;
+            });
+            let m = super::gradient_correction::correction_from(l);
+            *o = [m[0] * gx + m[1] * gz, m[1] * gx + m[2] * gz];
+        });
+    }
+    water.pts.par_iter_mut().zip(out.par_iter()).with_min_len(2048).for_each(|(p, g)| [p.gx, p.gz] = *g);
+    ghost.pts.par_iter_mut().with_min_len(2048).for_each(|g| {
+        let [sx, sz] = out[g.src as usize];
+        let q = &mirrors[g.mirror as usize].q;
+        (g.gx, g.gz) = (q[0] * sx + q[1] * sz, q[2] * sx + q[3] * sz);
     });
 }
 
@@ -232,7 +277,7 @@ struct ContinuityIn<'a> {
 /// dρ/dt of particle a and its gradient correction. RELAX: packing
 /// relaxation on; DELTA: δ-SPH diffusion on.
 #[inline(always)]
-fn continuity_of<const RELAX: bool, const DELTA: bool>(e: &ContinuityIn, a: usize) -> (f64, [f64; 3]) {
+fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &ContinuityIn, a: usize) -> (f64, [f64; 3]) {
     let (ctx, wp, water, ghost, relax_per_s) = (e.ctx, e.wp, e.water, e.ghost, e.relax_per_s);
     let k = ctx.kernel;
     let r2max = k.support_sq;
@@ -267,11 +312,21 @@ fn continuity_of<const RELAX: bool, const DELTA: bool>(e: &ContinuityIn, a: usiz
             // the Tait sound speed c = c0 (ρ̃/ρ0)³ of each particle (the linear
             // ρ0 g/c0² drains density at depth when p/B is not small).
             let hydro = 0.5 * (pa.hyd + pb.hyd);
-            lap -= pb.area * 2.0 * (pb.rho_i - pa.rho_i - hydro * (pa.z - pb.z)) * f * r2 / (r2 + eta2);
+            let mut psi = 2.0 * (pb.rho_i - pa.rho_i - hydro * (pa.z - pb.z));
+            if LINEAR {
+                // minus the renormalised gradients' share (Antuono et al.
+                // 2010): a quadratic ρ̃ field is not diffused. In pore water
+                // the plain form's diffusion is a flow Darcy does not know
+                // of, an extra permeability of about n δ h g / c0 (2.6e-3 m/s
+                // in the clay scene, k = 2e-7 m/s).
+                psi += (pa.gx + pb.gx) * dx + (pa.gz + pb.gz) * dz;
+            }
+            // the pair's mean porosity: what a gains, b loses (water conserved)
+            lap -= 0.5 * (pa.n + pb.n) * pb.area * psi * f * r2 / (r2 + eta2);
         }
     };
     e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| pair(pb, dx, dz, r2));
-    let mut d = pa.rho * deta + pa.n * delta_hc * lap;
+    let mut d = pa.rho * deta + delta_hc * lap;
     if RELAX {
         // (the list holds the particle itself) relax towards the packing
         // density where the support is full (ramped off between 0.97 and

@@ -196,6 +196,13 @@ pub struct WaterSection {
     /// δ of the δ-SPH density diffusion (0 switches it off).
     #[serde(default = "default_delta")]
     pub delta_sph: f64,
+    /// Form of the δ-SPH term: "linear" (default) subtracts the renormalised
+    /// density gradients (Antuono et al. 2010), so only particle-scale noise is
+    /// diffused; "hydrostatic" diffuses ρ̃ less its hydrostatic profile, which
+    /// in pore water is a drainage of its own (an extra permeability of about
+    /// n δ h g / c0) and costs one neighbour sweep less.
+    #[serde(default)]
+    pub delta_sph_form: DeltaSphForm,
     /// Fraction per step by which each density relaxes towards the value its
     /// neighbours' packing implies, ρ Σ_b A_b W_ab / C0 (C0 the coverage of the
     /// initial square lattice), where the kernel support is full. The
@@ -226,6 +233,15 @@ pub struct WaterSection {
     /// Still-water level used as reference for excess pore pressure [m].
     pub reference_level_m: f64,
     pub regions: Vec<Region>,
+}
+
+/// See [`WaterSection::delta_sph_form`].
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DeltaSphForm {
+    Hydrostatic,
+    #[default]
+    Linear,
 }
 
 fn default_water_density() -> f64 {

@@ -269,10 +269,10 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// (docs/spudcan.md, sand). (All measured with the raw pair drag, before
 /// `soil.drag_velocity = "corrected"`; clay load control, below, settles.)
 #[test]
-#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.52e7 N (velocity curve at d/D = 0.2, \
-            d = 1.14 m): not settled after 11.1 s, d = 1.40 m, still 0.09–0.14 m/s, resistance 1.435e7 N \
-            (tol: |v| < 0.002 m/s, |Δd| ≤ 0.25 m): the resistance is rate dependent; undrained (k = 1e-7) it creeps too \
-            (measured with the raw pair drag, not rerun)"]
+#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.508e7 N (the velocity curve reaches it at \
+            d = 1.18 m): not settled after 11.1 s, d = 1.48 m, |v| up to 0.19 m/s over the last second (tol: |v| < 0.002 m/s, \
+            |Δd| ≤ 0.25 m; measured 2026-12-18, corrected drag, linear δ-SPH; with the raw pair drag: 1.40 m, 0.09–0.14 m/s): \
+            the resistance is rate dependent; undrained (k = 1e-7) it crept too (raw pair drag)"]
 fn sand_load_control_settles_on_the_velocity_curve() {
     let run = drained_sand_velocity_run();
     let scene = drained_sand_scene();
@@ -598,9 +598,10 @@ fn clay_stable_at_the_cfl_step() {
 /// 1.2 s run. Tolerance: ten times that, 1.2e-4 m, everywhere in the clay.
 #[test]
 #[ignore = "solver misses target: in 1.2 s pore water separates from the clay skeleton (k = 2e-7 m/s) by up to \
-            6.8e-2 m within D/2 + 2 m of the axis (rms 6.1e-3 m; worst on the axis 0.75 m below the mudline) and 2.5e-3 m \
-            beyond (rms 1.4e-4 m, worst in the top row at r = 8.25 m), against a Darcy bound of 1.2e-5 m (tol 1.2e-4 m); \
-            raw pair drag before: 6.3e-2 / 4.0e-3 m"]
+            5.9e-2 m within D/2 + 2 m of the axis (rms 5.7e-3 m; worst starting on the axis, 0.75 m below the mudline) and \
+            4.2e-3 m beyond (rms 2.0e-4 m, worst in the top row at r = 8.25 m), against a Darcy bound of 1.2e-5 m (tol \
+            1.2e-4 m); measured 2026-12-18 (corrected drag, linear δ-SPH); hydrostatic δ-SPH form: 6.8e-2 / 2.5e-3 m, raw \
+            pair drag: 6.3e-2 / 4.0e-3 m"]
 fn clay_pore_water_moves_with_the_skeleton() {
     let r = clay_run();
     let tol = 10.0 * r.darcy_m;

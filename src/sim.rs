@@ -219,7 +219,8 @@ impl Simulation {
             tait: Tait::new(w.density_kg_m3, w.sound_speed_m_s),
             viscosity: w.viscosity_pa_s,
             delta: w.delta_sph,
-            delta_linear: w.delta_sph_form == crate::scene::DeltaSphForm::Linear,
+            // (no gradient pass when δ-SPH is off)
+            delta_linear: w.delta_sph > 0.0 && w.delta_sph_form == crate::scene::DeltaSphForm::Linear,
             av_alpha: w.artificial_viscosity,
             av_beta: w.artificial_viscosity_beta,
             ap_eps: w.artificial_pressure,

@@ -222,6 +222,15 @@ pub fn water_continuity(
     });
 }
 
+/// ρ̃_b − ρ̃_a less the hydrostatic difference ρ̃ g/c² (z_a − z_b) (pair mean of
+/// ρ̃ g/c²): the dynamic density difference both δ-SPH forms diffuse and the
+/// linear form's gradient is taken of (one definition, or a quadratic field
+/// would no longer be left alone).
+#[inline(always)]
+fn dynamic_difference(pa: &WaterPoint, pb: &WaterPoint) -> f64 {
+    pb.rho_i - pa.rho_i - 0.5 * (pa.hyd + pb.hyd) * (pa.z - pb.z)
+}
+
 /// Renormalised gradient of the dynamic part of ρ̃ (ρ̃ less its hydrostatic
 /// profile) at each water particle, L⁻¹ Σ_b A_b (ρ̃_b − ρ̃_a − ρ̃ g/c² (z_a − z_b)) ∇_a W_ab,
 /// for the linear δ-SPH form; written into the points, mirrored onto the ghosts.
@@ -248,7 +257,7 @@ pub fn density_gradient(
                 l[0] += ml * dx * dx;
                 l[1] += ml * dx * dz;
                 l[2] += ml * dz * dz;
-                let d = pb.area * f * (pb.rho_i - pa.rho_i - 0.5 * (pa.hyd + pb.hyd) * (pa.z - pb.z));
+                let d = pb.area * f * dynamic_difference(pa, pb);
                 gx += d * dx;
                 gz += d * dz;
             });
@@ -311,8 +320,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             // Hydrostatic difference ρ̃_b − ρ̃_a = (ρ̃ g / c²)|pair (z_a − z_b) with
             // the Tait sound speed c = c0 (ρ̃/ρ0)³ of each particle (the linear
             // ρ0 g/c0² drains density at depth when p/B is not small).
-            let hydro = 0.5 * (pa.hyd + pb.hyd);
-            let mut psi = 2.0 * (pb.rho_i - pa.rho_i - hydro * (pa.z - pb.z));
+            let mut psi = 2.0 * dynamic_difference(pa, pb);
             if LINEAR {
                 // minus the renormalised gradients' share (Antuono et al.
                 // 2010): a quadratic ρ̃ field is not diffused. In pore water

@@ -31,6 +31,7 @@
 pub mod bench;
 pub mod fmi;
 pub mod grid;
+pub mod half_pairs;
 pub mod kernel;
 pub mod neighbours;
 pub mod output;

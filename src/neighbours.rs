@@ -22,6 +22,10 @@ pub struct Neighbours {
     pub count: Vec<u32>,
     pub count_real: Vec<u32>,
     pub entries: Vec<u32>,
+    /// Half-pair sweeps: particle i's entries above it (real j > i, then its
+    /// ghosts) are its last upper[i + 1] − upper[i] entries, and those are the
+    /// slots upper[i].. of a per-pair cache ([`Neighbours::each_upper`]).
+    pub upper: Vec<u32>,
 }
 
 impl Neighbours {
@@ -69,6 +73,8 @@ impl Neighbours {
         self.count_real.resize(n, 0);
         if stride == 0 {
             self.count_real.iter_mut().for_each(|c| *c = 0);
+            self.upper.clear();
+            self.upper.resize(n + 1, 0);
             return;
         }
         self.entries.par_chunks_mut(stride).zip(self.count_real.par_iter_mut()).enumerate().with_min_len(256).for_each(|(i, (out, nreal))| {
@@ -99,6 +105,23 @@ impl Neighbours {
                 }
             }
         });
+        self.index_upper();
+    }
+
+    /// Computes [`Neighbours::upper`] from the entries.
+    pub fn index_upper(&mut self) {
+        let n = self.count.len();
+        self.upper.clear();
+        self.upper.reserve(n + 1);
+        self.upper.push(0);
+        let mut total = 0u32;
+        for i in 0..n {
+            let s = i * self.stride;
+            let nr = self.count_real[i] as usize;
+            let above = self.entries[s..s + nr].partition_point(|&j| (j as usize) <= i);
+            total += self.count[i] - above as u32;
+            self.upper.push(total);
+        }
     }
 
     /// The entries of particle i.
@@ -144,8 +167,41 @@ impl Neighbours {
         }
     }
 
+    /// For half-pair sweeps ([`crate::half_pairs`]): calls `f(slot, j,
+    /// is_ghost, point, dx, dz, r²)` for the real neighbours j > i within the
+    /// support (so each real pair once over all i), then for the ghosts; `slot`
+    /// numbers these upper entries over all particles (for a per-pair cache,
+    /// [`Neighbours::upper`]). Real entries are in ascending order (the cell
+    /// rows are listed in order).
+    #[inline(always)]
+    pub fn each_upper<P: HasPos>(&self, i: usize, real: &[P], ghost: &[P], x: f64, z: f64, r2max: f64, mut f: impl FnMut(usize, usize, bool, &P, f64, f64, f64)) {
+        self.each_upper_slot(i, real, ghost, |slot, j, is_ghost, p| {
+            let (dx, dz) = (x - p.x(), z - p.z());
+            let r2 = dx * dx + dz * dz;
+            if r2 < r2max {
+                f(slot, j, is_ghost, p, dx, dz, r2);
+            }
+        });
+    }
+
+    /// The upper entries of i with their slots, as [`Neighbours::each_upper`],
+    /// without the distance test: `f(slot, j, is_ghost, point)`.
+    #[inline(always)]
+    pub fn each_upper_slot<P: HasPos>(&self, i: usize, real: &[P], ghost: &[P], mut f: impl FnMut(usize, usize, bool, &P)) {
+        let s = i * self.stride;
+        let (nr, n) = (self.count_real[i] as usize, self.count[i] as usize);
+        let slot0 = self.upper[i] as usize;
+        let above = n - (self.upper[i + 1] as usize - slot0);
+        // one loop (one call site, so `f` inlines), as in `each`
+        for (k, &e) in self.entries[s + above..s + n].iter().enumerate() {
+            let is_ghost = k + above >= nr;
+            let j = (e & !GHOST) as usize;
+            f(slot0 + k, j, is_ghost, if is_ghost { &ghost[j] } else { &real[j] });
+        }
+    }
+
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        (self.entries.capacity() + self.count.capacity() + self.count_real.capacity()) * 4
+        (self.entries.capacity() + self.count.capacity() + self.count_real.capacity() + self.upper.capacity()) * 4
     }
 }

@@ -32,7 +32,7 @@ use crate::physics::points::{refresh_velocities, Ctx, PointSet, SoilParams, Soil
 use crate::physics::porosity::{soil_water_cover, water_porosity};
 use crate::physics::soil_rates::{soil_forces, soil_strain_rates, SoilRatesOut, SoilStressIn};
 use crate::physics::walls::{MirrorParams, Walls};
-use crate::physics::water_rates::{density_gradient, water_continuity, water_forces};
+use crate::physics::water_rates::{density_gradient, water_continuity, water_forces, PairCache};
 use crate::scene::{Geometry, MotionSection, Scene, SceneError, ShapeSection};
 use crate::structures::body::SpudcanDims;
 use crate::structures::contact::contact_force;
@@ -151,6 +151,10 @@ struct Work {
     soil_motion: (Vec<[f64; 2]>, Vec<[f64; 2]>),
     /// Renormalised density gradients (linear δ-SPH).
     rho_grad: Vec<[f64; 2]>,
+    /// dρ/dt of the water (the continuity sweep's accumulator).
+    rho_rate: Vec<f64>,
+    /// Kernel factors of the water pairs, from the force pass to the continuity pass.
+    pair_cache: PairCache,
 }
 
 pub struct Simulation {
@@ -387,7 +391,11 @@ impl Simulation {
             + self.work.u32s.capacity() * 4
             + self.work.wscratch.capacity() * std::mem::size_of::<WaterPoint>()
             + self.work.sscratch.capacity() * std::mem::size_of::<SoilPoint>()
-            + self.work.dv.iter().map(|v| v.capacity() * 8).sum::<usize>();
+            + self.work.dv.iter().map(|v| v.capacity() * 8).sum::<usize>()
+            + (self.work.rho_grad.capacity() + self.work.soil_motion.0.capacity() + self.work.soil_motion.1.capacity()) * 16
+            + self.work.rho_rate.capacity() * 8
+            + self.work.corr.capacity() * 24
+            + self.work.pair_cache.slots.capacity() * 8;
         let nb = &self.state.nbr;
         let lists = nb.ww.bytes() + nb.ss.bytes() + nb.ws.bytes() + nb.sw.bytes();
         let state = self.state.water.as_ref().map_or(0, Water::bytes) + self.state.soil.as_ref().map_or(0, Soil::bytes);
@@ -769,7 +777,7 @@ impl Simulation {
         if let (Some(wa), Some(wp), Some((pts, ghost))) = (&mut self.state.water, &self.cfg.water, wpts) {
             let Water { ax, az, drag_total, ghost_force, ghost_body, .. } = wa;
             let nbr = &self.state.nbr;
-            water_forces(&ctx, wp, pts, ghost, spts, &self.cfg.walls.mirrors, ax, az, drag_total, ghost_force, ghost_body, &nbr.ww, spts.map(|_| &nbr.ws));
+            water_forces(&ctx, wp, pts, ghost, spts, &self.cfg.walls.mirrors, ax, az, drag_total, ghost_force, ghost_body, &nbr.ww, spts.map(|_| &nbr.ws), &mut self.work.pair_cache);
         }
         if let (Some(so), Some(sp), Some((pts, ghost))) = (&mut self.state.soil, &self.cfg.soil, spts) {
             let Soil { ax, az, drag_total, shh, .. } = so;
@@ -1011,9 +1019,9 @@ impl Simulation {
         {
             refresh_velocities(&mut pts.pts, &mut ghost.pts, &w.vx, &w.vz, &self.cfg.walls.mirrors);
             if wp.delta_linear {
-                density_gradient(&ctx, pts, ghost, &mut self.work.rho_grad, &self.cfg.walls.mirrors, &self.state.nbr.ww);
+                density_gradient(&ctx, pts, ghost, &mut self.work.rho_grad, &mut self.work.corr, &self.cfg.walls.mirrors, &self.state.nbr.ww);
             }
-            water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &self.state.nbr.ww, wp.packing_relax / dt);
+            water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &mut self.work.rho_rate, &self.state.nbr.ww, wp.packing_relax / dt, Some(&self.work.pair_cache));
         }
         if let (Some(s), Some(sp), Some(pts), Some(ghost)) =
             (&mut self.state.soil, &self.cfg.soil, &mut self.work.soil_pts, &mut self.work.soil_ghost)

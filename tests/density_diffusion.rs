@@ -122,11 +122,11 @@ fn delta_rate(sim: &Simulation, linear: bool) -> (Vec<f64>, PointSet<WaterPoint>
     let nb = sim.neighbour_lists();
     let mut grad = Vec::new();
     if linear {
-        density_gradient(&ctx, &mut pts, &mut ghost, &mut grad, &sim.cfg.walls.mirrors, &nb.ww);
+        density_gradient(&ctx, &mut pts, &mut ghost, &mut grad, &mut Vec::new(), &sim.cfg.walls.mirrors, &nb.ww);
     }
     let mut rate = vec![0.0; pts.pts.len()];
     let mut kgc = vec![[0.0; 3]; pts.pts.len()];
-    water_continuity(&ctx, &wp, &pts, &ghost, &mut rate, 1.0, &mut kgc, &nb.ww, 0.0);
+    water_continuity(&ctx, &wp, &pts, &ghost, &mut rate, 1.0, &mut kgc, &mut Vec::new(), &nb.ww, 0.0, None);
     (rate, pts)
 }
 

@@ -72,52 +72,55 @@ pub trait HasPos {
     fn z(&self) -> f64;
 }
 
-/// A water particle as its neighbours see it.
+/// A water particle as its neighbours see it. Field order is the pair
+/// loops': what the force pass reads of a neighbour fills the first two cache
+/// lines (the record is 64-byte aligned), the continuity pass's extras the third.
 #[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
 pub struct WaterPoint {
     pub x: f64,
     pub z: f64,
     pub vx: f64,
     pub vz: f64,
     pub m: f64,
-    /// Apparent density n ρ̃ [kg/m³].
-    pub rho: f64,
-    /// Intrinsic density ρ̃ [kg/m³].
-    pub rho_i: f64,
-    /// Pressure p̃ [Pa].
-    pub p: f64,
-    /// Porosity n.
-    pub n: f64,
-    /// w p̃: the pressure term of the momentum sum [Pa] (ring weight times pressure).
-    pub pw: f64,
-    /// w ε |p̃| when p̃ < 0, else 0 (artificial pressure R, Eq. 48) [Pa].
-    pub ap: f64,
-    /// Ring weight w.
-    pub w: f64,
-    /// Local sound speed [m/s].
-    pub c: f64,
     /// Area A = m / (w ρ) [m²].
     pub area: f64,
     /// 1 / ρ (apparent) [m³/kg].
     pub inv_rho: f64,
+    /// Local sound speed [m/s].
+    pub c: f64,
+    /// w p̃: the pressure term of the momentum sum [Pa] (ring weight times pressure).
+    pub pw: f64,
+    /// χ w p̂: the hydrostatic background pressure (from `water.reference_level_m`)
+    /// that the pressure term takes in consistent difference form [Pa].
+    pub ph: f64,
+    /// Porosity n.
+    pub n: f64,
+    /// Kernel gradient correction M = L⁻¹ (symmetric: m11, m12, m22).
+    pub m11: f64,
+    pub m12: f64,
+    pub m22: f64,
+    /// w ε |p̃| when p̃ < 0, else 0 (artificial pressure R, Eq. 48) [Pa].
+    pub ap: f64,
+    /// Ring weight w.
+    pub w: f64,
+    /// Apparent density n ρ̃ [kg/m³].
+    pub rho: f64,
+    /// Intrinsic density ρ̃ [kg/m³].
+    pub rho_i: f64,
     /// ρ̃ g / c(ρ̃)²: the hydrostatic density gradient for δ-SPH [kg/m⁴].
     pub hyd: f64,
     /// Renormalised gradient of ρ̃ less its hydrostatic part (linear δ-SPH) [kg/m⁴].
     pub gx: f64,
     pub gz: f64,
+    /// Pressure p̃ [Pa].
+    pub p: f64,
     /// Drag coefficient per volume K = n² ρ̃f g / k (0 outside soil) [kg/(m³ s)].
     pub k_drag: f64,
     /// Σ over real soil of A W (drag normalisation).
     pub s_real: f64,
-    /// Kernel gradient correction M = L⁻¹ (symmetric: m11, m12, m22).
-    pub m11: f64,
-    pub m12: f64,
-    pub m22: f64,
     /// χ of `Water::mixture`.
     pub chi: f64,
-    /// χ w p̂: the hydrostatic background pressure (from `water.reference_level_m`)
-    /// that the pressure term takes in consistent difference form [Pa].
-    pub ph: f64,
     /// Inverse soil moment matrix around the particle (see `Water::coupling_g`).
     pub g11: f64,
     pub g12: f64,

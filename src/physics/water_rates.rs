@@ -26,7 +26,9 @@
 use super::artificial_viscosity::monaghan_inv;
 use super::darcy_drag::pair_coefficient;
 use super::points::{corrected_pair, Ctx, PointSet, SoilPoint, WaterParams, WaterPoint};
+use crate::half_pairs::{sweep_phase, Rows, Slots};
 use crate::neighbours::Neighbours;
+use std::ops::Range;
 use rayon::prelude::*;
 
 /// Pore-pressure coupling of a pair per A_a A_i: the vector c with
@@ -39,6 +41,8 @@ pub fn coupling(ctx: &Ctx, pa: &WaterPoint, pi: &SoilPoint, gx: f64, gz: f64) ->
 }
 
 /// Momentum rate of every real water particle and its total drag coefficient.
+/// Water–water pairs in a half-pair sweep ([`crate::half_pairs`]): each pair
+/// force once, added to both particles.
 pub fn water_forces(
     ctx: &Ctx,
     wp: &WaterParams,
@@ -53,12 +57,13 @@ pub fn water_forces(
     body_of: &mut [u32],
     ww: &Neighbours,
     ws: Option<&Neighbours>,
+    cache: &mut PairCache,
 ) {
     let e = ForcesIn { ctx, wp, water, ghost, soil: soil.zip(ws), mirrors, ww };
     // The terms that are off for a whole run (plane strain: w̄ = 1; no viscosity;
     // no artificial pressure) are compiled out of the pair loop rather than
-    // tested per pair; each variant computes the same values bitwise.
-    let one: fn(&ForcesIn, usize) -> ParticleForce = match (ctx.axisymmetric, wp.viscosity > 0.0, wp.ap_eps > 0.0) {
+    // tested per pair.
+    let one: fn(&ForcesIn, Range<usize>, usize, &mut ForceAcc) = match (ctx.axisymmetric, wp.viscosity > 0.0, wp.ap_eps > 0.0) {
         (false, false, false) => forces_on::<false, false, false>,
         (false, false, true) => forces_on::<false, false, true>,
         (false, true, false) => forces_on::<false, true, false>,
@@ -68,14 +73,38 @@ pub fn water_forces(
         (true, true, false) => forces_on::<true, true, false>,
         (true, true, true) => forces_on::<true, true, true>,
     };
-    (ax, az, drag_total, body_force, body_of).into_par_iter().enumerate().with_min_len(128).for_each(|(a, (ax_o, az_o, drag_o, bf_o, bo_o))| {
-        let r = one(&e, a);
-        *ax_o = r.ax;
-        *az_o = r.az;
-        *drag_o = r.drag;
-        *bf_o = r.body_force;
-        *bo_o = r.body;
+    (&mut *ax, &mut *az).into_par_iter().with_min_len(4096).for_each(|(x, z)| (*x, *z) = (0.0, 0.0));
+    let rows = Rows { starts: &water.idx.start, nx: ctx.grid.nx };
+    let slots = *ww.upper.last().unwrap_or(&0) as usize;
+    // every slot is written by the sweep
+    cache.slots.resize(slots, 0.0);
+    for parity in 0..2 {
+        let pairs = Slots { upper: &ww.upper, first: 0, data: &mut cache.slots[..] };
+        let acc: ForceAcc = (((&mut *ax, &mut *az), (&mut *drag_total, (&mut *body_force, &mut *body_of))), pairs);
+        sweep_phase(rows, parity, acc, &|range, base, acc: &mut ForceAcc| one(&e, range, base, acc));
+    }
+    // the sweep sums forces: per unit mass
+    (ax, az).into_par_iter().zip(water.pts.par_iter()).with_min_len(4096).for_each(|((x, z), p)| {
+        let inv_m = 1.0 / p.m;
+        *x *= inv_m;
+        *z *= inv_m;
     });
+}
+
+/// Accumulators of [`water_forces`]' sweep: (force x, force z), then the
+/// particle's own drag coefficient, body force and body.
+/// And the pair cache ([`PairCache`]).
+type ForceAcc<'a> = (((&'a mut [f64], &'a mut [f64]), (&'a mut [f64], (&'a mut [[f64; 2]], &'a mut [u32]))), Slots<'a, f64>);
+
+/// (1/r) dW/dr of each upper pair of the water–water lists (slots of
+/// `Neighbours::upper`), as the force pass found it at x_n; the continuity
+/// pass, at the same positions, reads it instead of taking the square root
+/// and the kernel again (measured: +15–20 % particle-steps/s on the dam
+/// break; caching 1/(r² + η²) as well gained nothing more). 0 for entries
+/// beyond the support.
+#[derive(Default)]
+pub struct PairCache {
+    pub slots: Vec<f64>,
 }
 
 /// Inputs of [`water_forces`].
@@ -89,109 +118,140 @@ struct ForcesIn<'a> {
     ww: &'a Neighbours,
 }
 
-/// What [`water_forces`] returns for one particle.
-struct ParticleForce {
-    ax: f64,
-    az: f64,
-    drag: f64,
-    body_force: [f64; 2],
-    body: u32,
+/// Pair force of water pair (a, b): F_ab = A_a A_b (w p̃|_a + w p̃|_b − 2 χ_a w p̂|_a + f^ϑ (w R|_a + w R|_b)) ∇W
+///      + m_a m_b Π/w̄ ∇W − m_a m_b μ (n_a + n_b)/(ρ_a ρ_b w̄) x·∇W/(r² + η²) v_ab:
+/// a receives −F_ab; b receives F_ab less the difference of the two
+/// particles' p̂ terms, 2 A_a A_b (χ w p̂|_b − χ w p̂|_a) ∇W (returned
+/// third: the consistent difference form is one-sided). r, f = (1/r) dW/dr
+/// and 1/(r² + η²) come from the caller, which caches f for the continuity
+/// pass.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
+    k: &crate::kernel::Wendland2D,
+    wp: &WaterParams,
+    pa: &WaterPoint,
+    pb: &WaterPoint,
+    dx: f64,
+    dz: f64,
+    r2: f64,
+    (r, f, inv_r2e): (f64, f64, f64),
+) -> (f64, f64, f64, f64) {
+    let h = k.h;
+    let mu = wp.viscosity;
+    let (gx, gz) = corrected_pair([pa.m11, pa.m12, pa.m22], [pb.m11, pb.m12, pb.m22], f * dx, f * dz);
+    let (dvx, dvz) = (pa.vx - pb.vx, pa.vz - pb.vz);
+    // ×1 in plane strain is exact, so one expression serves both forms
+    let inv_wbar = if AXI { 2.0 / (pa.w + pb.w) } else { 1.0 };
+    let vdotx = dvx * dx + dvz * dz;
+    let pi = monaghan_inv(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.inv_rho + pb.inv_rho), vdotx, inv_r2e);
+    // Inside the soil the hydrostatic background p̂ goes in consistent
+    // difference form (p̂_b − p̂_a) and only the rest p − p̂ in the symmetric,
+    // momentum-conserving form: (p_a − p̂_a) + (p_b − p̂_b) + (p̂_b − p̂_a).
+    // The symmetric form's zeroth-order term p_a Σ A ∇W regularises free
+    // water, but in the soil the drag stops the particles from relaxing and
+    // with the full p it drives spurious seepage (2–3 × Darcy in the U-tube).
+    let mut pres = pa.pw + pb.pw - 2.0 * pa.ph;
+    if AP {
+        let rr = pa.ap + pb.ap;
+        if rr > 0.0 {
+            pres += (k.w(r) * wp.inv_w_dd).powf(wp.ap_exponent) * rr;
+        }
+    }
+    let mm = pa.m * pb.m;
+    let aa = pa.area * pb.area;
+    let coef = aa * pres + mm * pi * inv_wbar;
+    let (mut fx, mut fz) = (coef * gx, coef * gz);
+    if VISC {
+        // x_ab·∇W / (r² + η²) ≤ 0: damps the relative velocity
+        let visc = mm * mu * (pa.n + pb.n) * f * r2 * inv_r2e * pa.inv_rho * pb.inv_rho * inv_wbar;
+        fx -= visc * dvx;
+        fz -= visc * dvz;
+    }
+    let dph = 2.0 * aa * (pa.ph - pb.ph);
+    (fx, fz, dph * gx, dph * gz)
 }
 
-/// Forces on water particle a. AXI: axisymmetric (w̄ ≠ 1, hoop term); VISC:
-/// μ > 0; AP: artificial pressure on (ε > 0; with ε = 0 every R is 0).
+/// Forces on the water particles of `range` and their shares on upper
+/// neighbours (accumulators of particle b at b − base). AXI: axisymmetric
+/// (w̄ ≠ 1, hoop term); VISC: μ > 0; AP: artificial pressure on (ε > 0; with
+/// ε = 0 every R is 0).
 #[inline(always)]
-fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, a: usize) -> ParticleForce {
+fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, range: Range<usize>, base: usize, acc: &mut ForceAcc) {
     let (ctx, wp, water, ghost) = (e.ctx, e.wp, e.water, e.ghost);
     let k = ctx.kernel;
     let r2max = k.support_sq;
-    let h = k.h;
-    let eta2 = 0.01 * h * h;
+    let eta2 = 0.01 * k.h * k.h;
     let g = ctx.gravity;
-    let mu = wp.viscosity;
+    let (((fx_acc, fz_acc), (drag_acc, (bf_acc, bo_acc))), cache) = acc;
+    for a in range {
+        let pa = &water.pts[a];
+        let (mut fx, mut fz) = (0.0, 0.0);
+        // ghosts of a body's surface: their push is that body's reaction force
+        let (mut bfx, mut bfz, mut bo) = (0.0, 0.0, super::walls::NONE);
+        e.ww.each_upper_slot(a, &water.pts, &ghost.pts, |slot, j, is_ghost, pb| {
+            let (dx, dz) = (pa.x - pb.x, pa.z - pb.z);
+            let r2 = dx * dx + dz * dz;
+            if r2 >= r2max {
+                // beyond the support: marked for the continuity pass
+                *cache.at(slot) = 0.0;
+                return;
+            }
+            let r = r2.sqrt();
+            let f = k.grad_factor(r);
+            let inv_r2e = 1.0 / (r2 + eta2);
+            *cache.at(slot) = f;
+            let (x, z, dpx, dpz) = water_pair::<AXI, VISC, AP>(&k, wp, pa, pb, dx, dz, r2, (r, f, inv_r2e));
+            fx -= x;
+            fz -= z;
+            if is_ghost {
+                let body = e.mirrors[pb.mirror as usize].body;
+                if body != super::walls::NONE && (bo == super::walls::NONE || bo == body) {
+                    bo = body;
+                    bfx -= x;
+                    bfz -= z;
+                }
+            } else {
+                fx_acc[j - base] += x + dpx;
+                fz_acc[j - base] += z + dpz;
+            }
+        });
 
-    let pa = &water.pts[a];
-    let eta_a = pa.w * pa.rho;
-    let inv_eta_a = 1.0 / eta_a;
-    let pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| -> (f64, f64) {
+        // per unit mass from here
         let (mut ax, mut az) = (0.0, 0.0);
-        let r = r2.sqrt();
-        let f = k.grad_factor(r);
-        let (gx, gz) = corrected_pair([pa.m11, pa.m12, pa.m22], [pb.m11, pb.m12, pb.m22], f * dx, f * dz);
-        let (dvx, dvz) = (pa.vx - pb.vx, pa.vz - pb.vz);
-        // ×1 in plane strain is exact, so one expression serves both forms
-        let inv_wbar = if AXI { 2.0 / (pa.w + pb.w) } else { 1.0 };
-        let vdotx = dvx * dx + dvz * dz;
-        let inv_r2e = 1.0 / (r2 + eta2);
-        let pi = monaghan_inv(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.inv_rho + pb.inv_rho), vdotx, inv_r2e);
-        // Inside the soil the hydrostatic background p̂ goes in consistent
-        // difference form (p̂_b − p̂_a) and only the rest p − p̂ in the symmetric,
-        // momentum-conserving form: (p_a − p̂_a) + (p_b − p̂_b) + (p̂_b − p̂_a).
-        // The symmetric form's zeroth-order term p_a Σ A ∇W regularises free
-        // water, but in the soil the drag stops the particles from relaxing and
-        // with the full p it drives spurious seepage (2–3 × Darcy in the U-tube).
-        let mut pres = pa.pw + pb.pw - 2.0 * pa.ph;
-        if AP {
-            let rr = pa.ap + pb.ap;
-            if rr > 0.0 {
-                pres += (k.w(r) * wp.inv_w_dd).powf(wp.ap_exponent) * rr;
-            }
+        let mut drag = 0.0;
+        if let Some(((s_real, s_ghost), ws)) = e.soil {
+            let inv_eta_a = 1.0 / (pa.w * pa.rho);
+            let mut coupling = |pi: &SoilPoint, dx: f64, dz: f64, r2: f64, real: bool| {
+                let (wai, f) = k.w_and_grad(r2.sqrt());
+                let (cx, cz) = coupling(ctx, pa, pi, f * dx, f * dz);
+                ax += pi.area * cx * inv_eta_a;
+                az += pi.area * cz * inv_eta_a;
+                if real && pa.k_drag > 0.0 {
+                    drag += pair_coefficient(ctx, pi, pa, wai);
+                }
+            };
+            ws.each(a, &s_real.pts, &s_ghost.pts, pa.x, pa.z, r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
         }
-        // per unit mass: A_b (·) / η_a for the pressure, m_b Π / w̄ for viscosity
-        let coef = pb.area * pres * inv_eta_a + pb.m * pi * inv_wbar;
-        ax -= coef * gx;
-        az -= coef * gz;
-        if VISC {
-            // x_ab·∇W / (r² + η²) ≤ 0: damps the relative velocity
-            let visc = pb.m * mu * (pa.n + pb.n) * f * r2 * inv_r2e * pa.inv_rho * pb.inv_rho * inv_wbar;
-            ax += visc * dvx;
-            az += visc * dvz;
+        az -= g;
+        if AXI {
+            let r = pa.x.abs().max(0.25 * ctx.spacing);
+            ax += pa.p / (pa.rho * r);
         }
-        (ax, az)
-    };
-    let (mut ax, mut az) = (0.0, 0.0);
-    // ghosts of a body's surface: their push is that body's reaction force
-    let (mut bfx, mut bfz, mut bo) = (0.0, 0.0, super::walls::NONE);
-    e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, is_ghost, pb, dx, dz, r2| {
-        let (x, z) = pair(pb, dx, dz, r2);
-        ax += x;
-        az += z;
-        if is_ghost {
-            let body = e.mirrors[pb.mirror as usize].body;
-            if body != super::walls::NONE && (bo == super::walls::NONE || bo == body) {
-                bo = body;
-                bfx += x;
-                bfz += z;
-            }
-        }
-    });
-    let body_force = [pa.m * bfx, pa.m * bfz];
-
-    let mut drag = 0.0;
-    if let Some(((s_real, s_ghost), ws)) = e.soil {
-        let mut coupling = |pi: &SoilPoint, dx: f64, dz: f64, r2: f64, real: bool| {
-            let (wai, f) = k.w_and_grad(r2.sqrt());
-            let (cx, cz) = coupling(ctx, pa, pi, f * dx, f * dz);
-            ax += pi.area * cx * inv_eta_a;
-            az += pi.area * cz * inv_eta_a;
-            if real && pa.k_drag > 0.0 {
-                drag += pair_coefficient(ctx, pi, pa, wai);
-            }
-        };
-        ws.each(a, &s_real.pts, &s_ghost.pts, pa.x, pa.z, r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
+        let i = a - base;
+        fx_acc[i] += fx + pa.m * ax;
+        fz_acc[i] += fz + pa.m * az;
+        drag_acc[i] = drag;
+        bf_acc[i] = [bfx, bfz];
+        bo_acc[i] = bo;
     }
-    az -= g;
-    if AXI {
-        let r = pa.x.abs().max(0.25 * ctx.spacing);
-        ax += pa.p / (pa.rho * r);
-    }
-    ParticleForce { ax, az, drag, body_force, body: bo }
 }
 
 /// Apparent density of every real water particle advanced over Δt by its
 /// rate from the velocities held in the points (refreshed to t_{n+½}).
 /// Also returns, in `kgc`, the gradient correction of the current positions
 /// for the next step (one pass fewer per step than a separate correction pass).
+/// Water–water pairs in a half-pair sweep; `rate` is scratch (dρ/dt).
 pub fn water_continuity(
     ctx: &Ctx,
     wp: &WaterParams,
@@ -200,14 +260,17 @@ pub fn water_continuity(
     rho: &mut [f64],
     dt: f64,
     kgc: &mut [[f64; 3]],
+    rate: &mut Vec<f64>,
     ww: &Neighbours,
     relax_per_s: f64,
+    cache: Option<&PairCache>,
 ) {
-    let e = ContinuityIn { ctx, wp, water, ghost, ww, relax_per_s };
+    let cache = cache.map(|c| &c.slots[..]);
+    let e = ContinuityIn { ctx, wp, water, ghost, ww, relax_per_s, cache };
     // packing relaxation and δ-SPH are fixed for a run: compiled out of the
-    // pair loop when off (same values bitwise)
+    // pair loop when off
     let delta_on = wp.delta * ctx.kernel.h * wp.tait.c0 > 0.0;
-    let one: fn(&ContinuityIn, usize) -> (f64, [f64; 3]) = match (relax_per_s > 0.0, delta_on, wp.delta_linear) {
+    let one: fn(&ContinuityIn, Range<usize>, usize, &mut ContinuityAcc) = match (relax_per_s > 0.0, delta_on, wp.delta_linear) {
         (false, false, _) => continuity_of::<false, false, false>,
         (false, true, false) => continuity_of::<false, true, false>,
         (false, true, true) => continuity_of::<false, true, true>,
@@ -215,13 +278,22 @@ pub fn water_continuity(
         (true, true, false) => continuity_of::<true, true, false>,
         (true, true, true) => continuity_of::<true, true, true>,
     };
-    (rho, kgc).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (rho_o, kgc_o))| {
-        let (d, m) = one(&e, a);
-        *rho_o += dt * d;
-        *kgc_o = m;
+    rate.clear();
+    rate.resize(rho.len(), 0.0);
+    kgc.par_iter_mut().with_min_len(4096).for_each(|l| *l = [0.0; 3]);
+    let rows = Rows { starts: &water.idx.start, nx: ctx.grid.nx };
+    for parity in 0..2 {
+        let acc: ContinuityAcc = (&mut rate[..], &mut *kgc);
+        sweep_phase(rows, parity, acc, &|range, base, acc: &mut ContinuityAcc| one(&e, range, base, acc));
+    }
+    (rho, kgc).into_par_iter().zip(rate.par_iter()).with_min_len(2048).for_each(|((rho, l), d)| {
+        *rho += dt * d;
+        *l = super::gradient_correction::correction_from(*l);
     });
 }
 
+/// Accumulators of [`water_continuity`]' sweep: dρ/dt and the moment matrix L.
+type ContinuityAcc<'a> = (&'a mut [f64], &'a mut [[f64; 3]]);
 /// ρ̃_b − ρ̃_a less the hydrostatic difference ρ̃ g/c² (z_a − z_b) (pair mean of
 /// ρ̃ g/c²): the dynamic density difference both δ-SPH forms diffuse and the
 /// linear form's gradient is taken of (one definition, or a quadratic field
@@ -234,38 +306,74 @@ fn dynamic_difference(pa: &WaterPoint, pb: &WaterPoint) -> f64 {
 /// Renormalised gradient of the dynamic part of ρ̃ (ρ̃ less its hydrostatic
 /// profile) at each water particle, L⁻¹ Σ_b A_b (ρ̃_b − ρ̃_a − ρ̃ g/c² (z_a − z_b)) ∇_a W_ab,
 /// for the linear δ-SPH form; written into the points, mirrored onto the ghosts.
+/// Water–water pairs in a half-pair sweep (both the sum and L are symmetric
+/// in the pair); `out` and `moments` are scratch.
 pub fn density_gradient(
     ctx: &Ctx,
     water: &mut PointSet<WaterPoint>,
     ghost: &mut PointSet<WaterPoint>,
     out: &mut Vec<[f64; 2]>,
+    moments: &mut Vec<[f64; 3]>,
     mirrors: &[super::walls::Mirror],
     ww: &Neighbours,
 ) {
     let k = ctx.kernel;
     let r2max = k.support_sq;
-    out.resize(water.pts.len(), [0.0; 2]);
+    let n = water.pts.len();
+    out.clear();
+    out.resize(n, [0.0; 2]);
+    moments.clear();
+    moments.resize(n, [0.0; 3]);
     {
         let (water, ghost) = (&*water, &*ghost);
-        out.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, o)| {
-            let pa = &water.pts[a];
-            let (mut gx, mut gz) = (0.0, 0.0);
-            let mut l = [0.0; 3];
-            ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| {
-                let f = k.grad_factor(r2.sqrt());
-                let ml = -pb.area * f;
-                l[0] += ml * dx * dx;
-                l[1] += ml * dx * dz;
-                l[2] += ml * dz * dz;
-                let d = pb.area * f * dynamic_difference(pa, pb);
-                gx += d * dx;
-                gz += d * dz;
-            });
-            let m = super::gradient_correction::correction_from(l);
-            *o = [m[0] * gx + m[1] * gz, m[1] * gx + m[2] * gz];
-        });
+        let rows = Rows { starts: &water.idx.start, nx: ctx.grid.nx };
+        type Acc<'a> = (&'a mut [[f64; 2]], &'a mut [[f64; 3]]);
+        let one = |range: Range<usize>, base: usize, acc: &mut Acc| {
+            let (g_acc, l_acc) = acc;
+            for a in range {
+                let pa = &water.pts[a];
+                let (mut g, mut l) = ([0.0; 2], [0.0; 3]);
+                ww.each_upper(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, j, is_ghost, pb, dx, dz, r2| {
+                    let f = k.grad_factor(r2.sqrt());
+                    let ldx = [-f * dx * dx, -f * dx * dz, -f * dz * dz];
+                    // f d (x_a − x_b): the same for b (both factors change sign)
+                    let d = f * dynamic_difference(pa, pb);
+                    let dd = [d * dx, d * dz];
+                    for (gk, x) in g.iter_mut().zip(dd) {
+                        *gk += pb.area * x;
+                    }
+                    for (lk, x) in l.iter_mut().zip(ldx) {
+                        *lk += pb.area * x;
+                    }
+                    if !is_ghost {
+                        let i = j - base;
+                        for (gk, x) in g_acc[i].iter_mut().zip(dd) {
+                            *gk += pa.area * x;
+                        }
+                        for (lk, x) in l_acc[i].iter_mut().zip(ldx) {
+                            *lk += pa.area * x;
+                        }
+                    }
+                });
+                let i = a - base;
+                for (gk, x) in g_acc[i].iter_mut().zip(g) {
+                    *gk += x;
+                }
+                for (lk, x) in l_acc[i].iter_mut().zip(l) {
+                    *lk += x;
+                }
+            }
+        };
+        for parity in 0..2 {
+            sweep_phase(rows, parity, (&mut out[..], &mut moments[..]), &one);
+        }
     }
-    water.pts.par_iter_mut().zip(out.par_iter()).with_min_len(2048).for_each(|(p, g)| [p.gx, p.gz] = *g);
+    water.pts.par_iter_mut().zip(out.par_iter_mut().zip(moments.par_iter())).with_min_len(2048).for_each(|(p, (g, l))| {
+        let m = super::gradient_correction::correction_from(*l);
+        let (gx, gz) = (g[0], g[1]);
+        *g = [m[0] * gx + m[1] * gz, m[1] * gx + m[2] * gz];
+        [p.gx, p.gz] = *g;
+    });
     ghost.pts.par_iter_mut().with_min_len(2048).for_each(|g| {
         let [sx, sz] = out[g.src as usize];
         let q = &mirrors[g.mirror as usize].q;
@@ -281,12 +389,15 @@ struct ContinuityIn<'a> {
     ghost: &'a PointSet<WaterPoint>,
     ww: &'a Neighbours,
     relax_per_s: f64,
+    /// The force pass's [`PairCache`] of these positions, if it ran.
+    cache: Option<&'a [f64]>,
 }
 
-/// dρ/dt of particle a and its gradient correction. RELAX: packing
-/// relaxation on; DELTA: δ-SPH diffusion on.
+/// dρ/dt and the moment matrix L of the particles of `range`, and their
+/// shares of upper neighbours' (at b − base). RELAX: packing relaxation on;
+/// DELTA: δ-SPH diffusion on; LINEAR: its linear form.
 #[inline(always)]
-fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &ContinuityIn, a: usize) -> (f64, [f64; 3]) {
+fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &ContinuityIn, range: Range<usize>, base: usize, acc: &mut ContinuityAcc) {
     let (ctx, wp, water, ghost, relax_per_s) = (e.ctx, e.wp, e.water, e.ghost, e.relax_per_s);
     let k = ctx.kernel;
     let r2max = k.support_sq;
@@ -295,55 +406,79 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
     let c0_cov = wp.lattice_coverage;
     let c0 = wp.tait.c0;
     let delta_hc = wp.delta * h * c0;
-    let pa = &water.pts[a];
-    let mut deta = 0.0;
-    let mut lap = 0.0;
-    let mut cov = 0.0;
-    let mut l = [0.0; 3];
-    let mut pair = |pb: &WaterPoint, dx: f64, dz: f64, r2: f64| {
-        let r = r2.sqrt();
-        let f = k.grad_factor(r);
-        if RELAX {
-            cov += pb.area * k.w(r);
-        }
-        let ml = -pb.area * f;
-        l[0] += ml * dx * dx;
-        l[1] += ml * dx * dz;
-        l[2] += ml * dz * dz;
-        // Plain kernel gradient on purpose: then dρ/dt is the rate of the
-        // kernel-sum packing and density stays tied to particle spacing; with
-        // the per-particle correction the two drift apart in flow and the
-        // water slowly overcompacts (30 % in 20 s of U-tube flow).
-        deta += pb.area * f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
-        if DELTA {
-            // Laplacian of the dynamic part of ρ̃: x_ab·∇W/(r² + η²) ≤ 0.
-            // Hydrostatic difference ρ̃_b − ρ̃_a = (ρ̃ g / c²)|pair (z_a − z_b) with
-            // the Tait sound speed c = c0 (ρ̃/ρ0)³ of each particle (the linear
-            // ρ0 g/c0² drains density at depth when p/B is not small).
-            let mut psi = 2.0 * dynamic_difference(pa, pb);
-            if LINEAR {
-                // minus the renormalised gradients' share (Antuono et al.
-                // 2010): a quadratic ρ̃ field is not diffused. In pore water
-                // the plain form's diffusion is a flow Darcy does not know
-                // of, an extra permeability of about n δ h g / c0 (2.6e-3 m/s
-                // in the clay scene, k = 2e-7 m/s).
-                psi += (pa.gx + pb.gx) * dx + (pa.gz + pb.gz) * dz;
+    let (rate_acc, l_acc) = acc;
+    for a in range {
+        let pa = &water.pts[a];
+        let mut d = 0.0;
+        let mut l = [0.0; 3];
+        let mut pair = |j: usize, is_ghost: bool, pb: &WaterPoint, dx: f64, dz: f64, r2: f64, f: f64, inv_r2e: f64| {
+            let ldx = [-f * dx * dx, -f * dx * dz, -f * dz * dz];
+            // Plain kernel gradient on purpose: then dρ/dt is the rate of the
+            // kernel-sum packing and density stays tied to particle spacing; with
+            // the per-particle correction the two drift apart in flow and the
+            // water slowly overcompacts (30 % in 20 s of U-tube flow).
+            let q = f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
+            // δ-SPH share c: a gains A_b δhc c, b loses A_a δhc c
+            let mut c = 0.0;
+            if DELTA {
+                // Laplacian of the dynamic part of ρ̃: x_ab·∇W/(r² + η²) ≤ 0.
+                // Hydrostatic difference ρ̃_b − ρ̃_a = (ρ̃ g / c²)|pair (z_a − z_b) with
+                // the Tait sound speed c = c0 (ρ̃/ρ0)³ of each particle (the linear
+                // ρ0 g/c0² drains density at depth when p/B is not small).
+                let mut psi = 2.0 * dynamic_difference(pa, pb);
+                if LINEAR {
+                    // minus the renormalised gradients' share (Antuono et al.
+                    // 2010): a quadratic ρ̃ field is not diffused. In pore water
+                    // the plain form's diffusion is a flow Darcy does not know
+                    // of, an extra permeability of about n δ h g / c0 (2.6e-3 m/s
+                    // in the clay scene, k = 2e-7 m/s).
+                    psi += (pa.gx + pb.gx) * dx + (pa.gz + pb.gz) * dz;
+                }
+                // the pair's mean porosity: what a gains, b loses (water conserved)
+                c = -delta_hc * 0.5 * (pa.n + pb.n) * psi * f * r2 * inv_r2e;
             }
-            // the pair's mean porosity: what a gains, b loses (water conserved)
-            lap -= 0.5 * (pa.n + pb.n) * pb.area * psi * f * r2 / (r2 + eta2);
+            d += pb.area * (pa.rho * q + c);
+            for (lk, x) in l.iter_mut().zip(ldx) {
+                *lk += pb.area * x;
+            }
+            if !is_ghost {
+                let i = j - base;
+                rate_acc[i] += pa.area * (pb.rho * q - c);
+                for (lk, x) in l_acc[i].iter_mut().zip(ldx) {
+                    *lk += pa.area * x;
+                }
+            }
+        };
+        match e.cache {
+            Some(cache) => e.ww.each_upper_slot(a, &water.pts, &ghost.pts, |slot, j, is_ghost, pb| {
+                let f = cache[slot];
+                // 0: beyond the support
+                if f != 0.0 {
+                    let (dx, dz) = (pa.x - pb.x, pa.z - pb.z);
+                    let r2 = dx * dx + dz * dz;
+                    pair(j, is_ghost, pb, dx, dz, r2, f, 1.0 / (r2 + eta2));
+                }
+            }),
+            None => e.ww.each_upper(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, j, is_ghost, pb, dx, dz, r2| {
+                pair(j, is_ghost, pb, dx, dz, r2, k.grad_factor(r2.sqrt()), 1.0 / (r2 + eta2));
+            }),
         }
-    };
-    e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, dx, dz, r2| pair(pb, dx, dz, r2));
-    let mut d = pa.rho * deta + delta_hc * lap;
-    if RELAX {
-        // (the list holds the particle itself) relax towards the packing
-        // density where the support is full (ramped off between 0.97 and
-        // 0.90 C0: free surfaces)
-        let full = ((cov / c0_cov - 0.90) / 0.07).clamp(0.0, 1.0);
-        d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
+        if RELAX {
+            // (the list holds the particle itself) relax towards the packing
+            // density where the support is full (ramped off between 0.97 and
+            // 0.90 C0: free surfaces)
+            let mut cov = 0.0;
+            e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, _, _, r2| cov += pb.area * k.w(r2.sqrt()));
+            let full = ((cov / c0_cov - 0.90) / 0.07).clamp(0.0, 1.0);
+            d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
+        }
+        if ctx.axisymmetric {
+            d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
+        }
+        let i = a - base;
+        rate_acc[i] += d;
+        for (lk, x) in l_acc[i].iter_mut().zip(l) {
+            *lk += x;
+        }
     }
-    if ctx.axisymmetric {
-        d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
-    }
-    (d, super::gradient_correction::correction_from(l))
 }

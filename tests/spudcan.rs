@@ -396,13 +396,11 @@ fn clay_load_control() -> &'static ClayLoadControl {
 /// mm/s about zero, measured up to 4.6e-3 m/s, while the penetration changed
 /// by 4 mm in the last 8 s), and the clay carries the load (mean resistance
 /// force within 2 % of it: what the Newton law's damper takes at 1 % of the
-/// approach speed, c v / load ≈ 0.3 %, plus the probe's noise).
+/// approach speed, c v / load ≈ 0.3 %, plus the probe's noise). Measured
+/// (2026-12-18, the scene's water αΠ = 0.1): 1.66e-3 m/s over the last 5 s,
+/// 1.1334e7 N against the load 1.1345e7 N; with the paper's αΠ = 0.01 the
+/// spudcan still crept at 7.1e-3 m/s (undamped water oscillation).
 #[test]
-#[ignore = "misses target: after 60 s under the load (1.134e7 N, the curve's force at d/D 0.3) the spudcan still creeps at \
-            7.1e-3 m/s on average over the last 5 s (tol 5e-3 m/s), at d/D 0.409, the clay carrying 1.129e7 N; the excess pore \
-            pressure below the base now holds (mean over r < 5 m, 6 m deep: 85–89 kPa from 20 to 60 s) while soil beside the \
-            edge still rises at up to 10–40 mm/s, a slow bearing failure. It settled before only because the hydrostatic \
-            δ-SPH form drained the pores (k ≈ 2.6e-3 m/s against 2e-7) and the clay consolidated to a stop"]
 fn clay_load_control_settles() {
     let c = clay_load_control();
     let (_, vmax, f) = c.run.last_seconds(5.0);
@@ -414,11 +412,11 @@ fn clay_load_control_settles() {
 
 /// …and where the velocity-controlled curve reaches that load, within Δd/2.
 #[test]
-#[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.134e7 N; the curve reaches it \
-            at d/D 0.284) is at d/D 0.409 after 60 s, 1.56 m (0.125 D) deeper (tol Δd/2 = 0.25 m), and still creeping at 7 mm/s; \
-            the excess pore pressure no longer drains (linear δ-SPH), the clay fails slowly at a load its 0.5 m/s curve \
-            carries 0.125 D higher up; not the rate: the 0.1 and 0.25 m/s curves carry as much or more at each depth \
-            (docs/spudcan.md)"]
+#[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.1345e7 N; the curve reaches it \
+            at d = 3.750 m) settles (1.7 mm/s over the last 5 s of 60 s, water αΠ 0.1) at d = 5.029 m, d/D 0.402, 1.28 m \
+            deeper (tol Δd/2 = 0.25 m): under the decelerating load-controlled push the clay resists less than the 0.5 m/s \
+            curve at the same depth (1.06e7 N at 4.43 m); not the rate: the 0.1 and 0.25 m/s curves carry as much or more \
+            at each depth (docs/spudcan.md)"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let c = clay_load_control();
     let (d, _, _) = c.run.last_seconds(5.0);
@@ -600,7 +598,7 @@ fn clay_stable_at_the_cfl_step() {
 #[ignore = "solver misses target: in 1.2 s pore water separates from the clay skeleton (k = 2e-7 m/s) by up to \
             5.9e-2 m within D/2 + 2 m of the axis (rms 5.7e-3 m; worst starting on the axis, 0.75 m below the mudline) and \
             4.2e-3 m beyond (rms 2.0e-4 m, worst in the top row at r = 8.25 m), against a Darcy bound of 1.2e-5 m (tol \
-            1.2e-4 m); measured 2026-12-18 (corrected drag, linear δ-SPH); hydrostatic δ-SPH form: 6.8e-2 / 2.5e-3 m, raw \
+            1.2e-4 m); measured 2026-12-18 (corrected drag, linear δ-SPH; with the water's αΠ 0.1: 5.8e-2 m near); hydrostatic δ-SPH form: 6.8e-2 / 2.5e-3 m, raw \
             pair drag: 6.3e-2 / 4.0e-3 m"]
 fn clay_pore_water_moves_with_the_skeleton() {
     let r = clay_run();

@@ -28,6 +28,19 @@ impl<T: Send> Split for &mut [T] {
     }
 }
 
+impl<S: Split> Split for Option<S> {
+    #[inline]
+    fn split_at(self, i: usize) -> (Self, Self) {
+        match self {
+            Some(s) => {
+                let (a, b) = s.split_at(i);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        }
+    }
+}
+
 impl<A: Split, B: Split> Split for (A, B) {
     #[inline]
     fn split_at(self, i: usize) -> (Self, Self) {

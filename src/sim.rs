@@ -777,7 +777,10 @@ impl Simulation {
         if let (Some(wa), Some(wp), Some((pts, ghost))) = (&mut self.state.water, &self.cfg.water, wpts) {
             let Water { ax, az, drag_total, ghost_force, ghost_body, .. } = wa;
             let nbr = &self.state.nbr;
-            water_forces(&ctx, wp, pts, ghost, spts, &self.cfg.walls.mirrors, ax, az, drag_total, ghost_force, ghost_body, &nbr.ww, spts.map(|_| &nbr.ws), &mut self.work.pair_cache);
+            // water only: a scene with soil holds ~1 KiB per particle without
+            // the cache, and its water passes are a small part of its step
+            let cache = if self.work.soil_pts.is_none() { Some(&mut self.work.pair_cache) } else { None };
+            water_forces(&ctx, wp, pts, ghost, spts, &self.cfg.walls.mirrors, ax, az, drag_total, ghost_force, ghost_body, &nbr.ww, spts.map(|_| &nbr.ws), cache);
         }
         if let (Some(so), Some(sp), Some((pts, ghost))) = (&mut self.state.soil, &self.cfg.soil, spts) {
             let Soil { ax, az, drag_total, shh, .. } = so;
@@ -1021,7 +1024,7 @@ impl Simulation {
             if wp.delta_linear {
                 density_gradient(&ctx, pts, ghost, &mut self.work.rho_grad, &mut self.work.corr, &self.cfg.walls.mirrors, &self.state.nbr.ww);
             }
-            water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &mut self.work.rho_rate, &self.state.nbr.ww, wp.packing_relax / dt, Some(&self.work.pair_cache));
+            water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &mut self.work.rho_rate, &self.state.nbr.ww, wp.packing_relax / dt, self.work.soil_pts.is_none().then_some(&self.work.pair_cache));
         }
         if let (Some(s), Some(sp), Some(pts), Some(ghost)) =
             (&mut self.state.soil, &self.cfg.soil, &mut self.work.soil_pts, &mut self.work.soil_ghost)

@@ -164,7 +164,7 @@ fn water_pass(sim: &Simulation, water: &PointSet<WaterPoint>, soil: Option<(&Poi
     let wp = sim.cfg.water.as_ref().unwrap();
     let ghost = sim.water_ghosts().unwrap();
     let nb = sim.neighbour_lists();
-    water_forces(&ctx, wp, water, ghost, soil, &sim.cfg.walls.mirrors, &mut ax, &mut az, &mut drag, &mut bf, &mut bo, &nb.ww, soil.map(|_| &nb.ws), &mut Default::default());
+    water_forces(&ctx, wp, water, ghost, soil, &sim.cfg.walls.mirrors, &mut ax, &mut az, &mut drag, &mut bf, &mut bo, &nb.ww, soil.map(|_| &nb.ws), Some(&mut Default::default()));
     Acc { ax, az, drag }
 }
 

@@ -57,7 +57,7 @@ pub fn water_forces(
     body_of: &mut [u32],
     ww: &Neighbours,
     ws: Option<&Neighbours>,
-    cache: &mut PairCache,
+    cache: Option<&mut PairCache>,
 ) {
     let e = ForcesIn { ctx, wp, water, ghost, soil: soil.zip(ws), mirrors, ww };
     // The terms that are off for a whole run (plane strain: w̄ = 1; no viscosity;
@@ -75,11 +75,13 @@ pub fn water_forces(
     };
     (&mut *ax, &mut *az).into_par_iter().with_min_len(4096).for_each(|(x, z)| (*x, *z) = (0.0, 0.0));
     let rows = Rows { starts: &water.idx.start, nx: ctx.grid.nx };
-    let slots = *ww.upper.last().unwrap_or(&0) as usize;
-    // every slot is written by the sweep
-    cache.slots.resize(slots, 0.0);
+    let mut cache = cache;
+    if let Some(c) = cache.as_deref_mut() {
+        // every slot is written by the sweep
+        c.slots.resize(*ww.upper.last().unwrap_or(&0) as usize, 0.0);
+    }
     for parity in 0..2 {
-        let pairs = Slots { upper: &ww.upper, first: 0, data: &mut cache.slots[..] };
+        let pairs = cache.as_deref_mut().map(|c| Slots { upper: &ww.upper, first: 0, data: &mut c.slots[..] });
         let acc: ForceAcc = (((&mut *ax, &mut *az), (&mut *drag_total, (&mut *body_force, &mut *body_of))), pairs);
         sweep_phase(rows, parity, acc, &|range, base, acc: &mut ForceAcc| one(&e, range, base, acc));
     }
@@ -91,10 +93,10 @@ pub fn water_forces(
     });
 }
 
-/// Accumulators of [`water_forces`]' sweep: (force x, force z), then the
-/// particle's own drag coefficient, body force and body.
-/// And the pair cache ([`PairCache`]).
-type ForceAcc<'a> = (((&'a mut [f64], &'a mut [f64]), (&'a mut [f64], (&'a mut [[f64; 2]], &'a mut [u32]))), Slots<'a, f64>);
+/// Accumulators of [`water_forces`]' sweep: (force x, force z), the
+/// particle's own drag coefficient, body force and body, and the pair cache
+/// ([`PairCache`]) if one is kept.
+type ForceAcc<'a> = (((&'a mut [f64], &'a mut [f64]), (&'a mut [f64], (&'a mut [[f64; 2]], &'a mut [u32]))), Option<Slots<'a, f64>>);
 
 /// (1/r) dW/dr of each upper pair of the water–water lists (slots of
 /// `Neighbours::upper`), as the force pass found it at x_n; the continuity
@@ -194,13 +196,17 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, ra
             let r2 = dx * dx + dz * dz;
             if r2 >= r2max {
                 // beyond the support: marked for the continuity pass
-                *cache.at(slot) = 0.0;
+                if let Some(c) = cache.as_mut() {
+                    *c.at(slot) = 0.0;
+                }
                 return;
             }
             let r = r2.sqrt();
             let f = k.grad_factor(r);
             let inv_r2e = 1.0 / (r2 + eta2);
-            *cache.at(slot) = f;
+            if let Some(c) = cache.as_mut() {
+                *c.at(slot) = f;
+            }
             let (x, z, dpx, dpz) = water_pair::<AXI, VISC, AP>(&k, wp, pa, pb, dx, dz, r2, (r, f, inv_r2e));
             fx -= x;
             fz -= z;

@@ -106,6 +106,10 @@ pub struct Config {
     pub drag_refine: Option<(f64, usize)>,
     /// The drag acts on the corrected relative velocity (`soil.drag_velocity`).
     pub drag_corrected: bool,
+    /// The force pass keeps (1/r) dW/dr of each water pair for the continuity
+    /// pass: water-only scenes (with soil a particle holds ~1 KiB without the
+    /// cache, and the water passes are a small part of the step).
+    pub pair_cache: bool,
 }
 
 /// Wall time spent per stage [s], for reports.
@@ -276,6 +280,7 @@ impl Simulation {
                 _ => None,
             },
             drag_corrected: scene.soil.as_ref().is_some_and(|so| so.drag_velocity == crate::scene::DragVelocity::Corrected),
+            pair_cache: scene.soil.is_none(),
         };
         let threads = s.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
         let pool = rayon::ThreadPoolBuilder::new()
@@ -777,9 +782,7 @@ impl Simulation {
         if let (Some(wa), Some(wp), Some((pts, ghost))) = (&mut self.state.water, &self.cfg.water, wpts) {
             let Water { ax, az, drag_total, ghost_force, ghost_body, .. } = wa;
             let nbr = &self.state.nbr;
-            // water only: a scene with soil holds ~1 KiB per particle without
-            // the cache, and its water passes are a small part of its step
-            let cache = if self.work.soil_pts.is_none() { Some(&mut self.work.pair_cache) } else { None };
+            let cache = self.cfg.pair_cache.then_some(&mut self.work.pair_cache);
             water_forces(&ctx, wp, pts, ghost, spts, &self.cfg.walls.mirrors, ax, az, drag_total, ghost_force, ghost_body, &nbr.ww, spts.map(|_| &nbr.ws), cache);
         }
         if let (Some(so), Some(sp), Some((pts, ghost))) = (&mut self.state.soil, &self.cfg.soil, spts) {
@@ -1024,7 +1027,7 @@ impl Simulation {
             if wp.delta_linear {
                 density_gradient(&ctx, pts, ghost, &mut self.work.rho_grad, &mut self.work.corr, &self.cfg.walls.mirrors, &self.state.nbr.ww);
             }
-            water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &mut self.work.rho_rate, &self.state.nbr.ww, wp.packing_relax / dt, self.work.soil_pts.is_none().then_some(&self.work.pair_cache));
+            water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &mut self.work.rho_rate, &self.state.nbr.ww, wp.packing_relax / dt, self.cfg.pair_cache.then_some(&self.work.pair_cache), wp.delta_linear.then_some(&self.work.corr[..]));
         }
         if let (Some(s), Some(sp), Some(pts), Some(ghost)) =
             (&mut self.state.soil, &self.cfg.soil, &mut self.work.soil_pts, &mut self.work.soil_ghost)

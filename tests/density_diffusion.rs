@@ -126,7 +126,7 @@ fn delta_rate(sim: &Simulation, linear: bool) -> (Vec<f64>, PointSet<WaterPoint>
     }
     let mut rate = vec![0.0; pts.pts.len()];
     let mut kgc = vec![[0.0; 3]; pts.pts.len()];
-    water_continuity(&ctx, &wp, &pts, &ghost, &mut rate, 1.0, &mut kgc, &mut Vec::new(), &nb.ww, 0.0, None);
+    water_continuity(&ctx, &wp, &pts, &ghost, &mut rate, 1.0, &mut kgc, &mut Vec::new(), &nb.ww, 0.0, None, None);
     (rate, pts)
 }
 

@@ -270,9 +270,10 @@ pub fn water_continuity(
     ww: &Neighbours,
     relax_per_s: f64,
     cache: Option<&PairCache>,
+    moments: Option<&[[f64; 3]]>,
 ) {
     let cache = cache.map(|c| &c.slots[..]);
-    let e = ContinuityIn { ctx, wp, water, ghost, ww, relax_per_s, cache };
+    let e = ContinuityIn { ctx, wp, water, ghost, ww, relax_per_s, cache, moments };
     // packing relaxation and δ-SPH are fixed for a run: compiled out of the
     // pair loop when off
     let delta_on = wp.delta * ctx.kernel.h * wp.tait.c0 > 0.0;
@@ -292,9 +293,9 @@ pub fn water_continuity(
         let acc: ContinuityAcc = (&mut rate[..], &mut *kgc);
         sweep_phase(rows, parity, acc, &|range, base, acc: &mut ContinuityAcc| one(&e, range, base, acc));
     }
-    (rho, kgc).into_par_iter().zip(rate.par_iter()).with_min_len(2048).for_each(|((rho, l), d)| {
+    (rho, kgc).into_par_iter().zip(rate.par_iter()).enumerate().with_min_len(2048).for_each(|(a, ((rho, l), d))| {
         *rho += dt * d;
-        *l = super::gradient_correction::correction_from(*l);
+        *l = super::gradient_correction::correction_from(moments.map_or(*l, |m| m[a]));
     });
 }
 
@@ -397,6 +398,9 @@ struct ContinuityIn<'a> {
     relax_per_s: f64,
     /// The force pass's [`PairCache`] of these positions, if it ran.
     cache: Option<&'a [f64]>,
+    /// The moment matrices L of these positions, if [`density_gradient`]
+    /// summed them already (the same sums in the same order): not summed again.
+    moments: Option<&'a [[f64; 3]]>,
 }
 
 /// dρ/dt and the moment matrix L of the particles of `range`, and their
@@ -413,6 +417,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
     let c0 = wp.tait.c0;
     let delta_hc = wp.delta * h * c0;
     let (rate_acc, l_acc) = acc;
+    let own_l = e.moments.is_none();
     for a in range {
         let pa = &water.pts[a];
         let mut d = 0.0;
@@ -444,14 +449,18 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
                 c = -delta_hc * 0.5 * (pa.n + pb.n) * psi * f * r2 * inv_r2e;
             }
             d += pb.area * (pa.rho * q + c);
-            for (lk, x) in l.iter_mut().zip(ldx) {
-                *lk += pb.area * x;
+            if own_l {
+                for (lk, x) in l.iter_mut().zip(ldx) {
+                    *lk += pb.area * x;
+                }
             }
             if !is_ghost {
                 let i = j - base;
                 rate_acc[i] += pa.area * (pb.rho * q - c);
-                for (lk, x) in l_acc[i].iter_mut().zip(ldx) {
-                    *lk += pa.area * x;
+                if own_l {
+                    for (lk, x) in l_acc[i].iter_mut().zip(ldx) {
+                        *lk += pa.area * x;
+                    }
                 }
             }
         };

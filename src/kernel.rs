@@ -73,6 +73,30 @@ impl Wendland2D {
         // same operation order as `w` and `grad_factor`, so the values agree bitwise
         (self.alpha * t2 * t2 * (2.0 * q + 1.0), self.grad_c * t * t * t)
     }
+
+    /// Σ Δd² W over the square lattice of spacing `dd` around a site (itself
+    /// included): the Shepard coverage C0 of a full support (1.018 at h = 1.2 Δd).
+    pub fn lattice_coverage(&self, dd: f64) -> f64 {
+        self.lattice_sum(dd, |r| dd * dd * self.w(r))
+    }
+
+    /// m0 = −½ Σ Δd² r² (1/r) dW/dr over the square lattice: the plain kernel
+    /// divergence Σ A_b (v_a − v_b)·∇W of a linear velocity field is −m0 ∇·v
+    /// there (0.964 at h = 1.2 Δd; → 1 as h/Δd grows).
+    pub fn lattice_divergence(&self, dd: f64) -> f64 {
+        self.lattice_sum(dd, |r| -0.5 * dd * dd * self.grad_factor(r) * r * r)
+    }
+
+    fn lattice_sum(&self, dd: f64, f: impl Fn(f64) -> f64) -> f64 {
+        let n = (self.support() / dd).ceil() as i32;
+        let mut s = 0.0;
+        for i in -n..=n {
+            for j in -n..=n {
+                s += f(dd * ((i * i + j * j) as f64).sqrt());
+            }
+        }
+        s
+    }
 }
 
 #[cfg(test)]
@@ -115,7 +139,31 @@ mod tests {
             }
         }
         assert!((s - 1.018).abs() < 0.001, "lattice Shepard sum {s}");
+        assert!((k.lattice_coverage(dd) - s).abs() < 1e-12);
         assert!(gx.abs() < 1e-12 && gz.abs() < 1e-12);
+    }
+
+    /// The lattice divergence moment m0 = −½ Σ Δd² r² (1/r) dW/dr is the
+    /// plain-gradient divergence of v = (x, z) (∇·v = 2) divided by −2, checked
+    /// against that sum; 0.9638 at h = 1.2 Δd, within 0.5 % of 1 from h = 1.5 Δd.
+    #[test]
+    fn lattice_divergence_moment() {
+        let dd = 0.1;
+        for (ratio, m0) in [(1.2, 0.96385), (1.5, 0.99740), (1.8, 0.99535)] {
+            let k = Wendland2D::new(ratio * dd);
+            let mut div = 0.0;
+            for i in -6i32..=6 {
+                for j in -6i32..=6 {
+                    let (x, z) = (i as f64 * dd, j as f64 * dd);
+                    let r = (x * x + z * z).sqrt();
+                    // v_a − v_b = −(x, z) for the site at the origin, ∇_a W = −(x, z) f
+                    div += dd * dd * ((-x) * (-x) + (-z) * (-z)) * k.grad_factor(r);
+                }
+            }
+            let m = k.lattice_divergence(dd);
+            assert!((m - (-0.5 * div)).abs() < 1e-12, "h/Δd = {ratio}: {m} against {}", -0.5 * div);
+            assert!((m - m0).abs() < 1e-5, "h/Δd = {ratio}: m0 = {m}");
+        }
     }
 
     /// ∇_i W_ij = −∇_j W_ji exactly (bitwise), and W and its derivative vanish at the support edge.

@@ -236,15 +236,8 @@ impl Simulation {
             inv_w_dd: 1.0 / kernel.w(dd),
             reference_level: w.reference_level_m,
             packing_relax: w.packing_relaxation,
-            lattice_coverage: {
-                let mut c = 0.0;
-                for i in -4i32..=4 {
-                    for j in -4i32..=4 {
-                        c += dd * dd * kernel.w(dd * ((i * i + j * j) as f64).sqrt());
-                    }
-                }
-                c
-            },
+            lattice_coverage: kernel.lattice_coverage(dd),
+            inv_lattice_divergence: 1.0 / kernel.lattice_divergence(dd),
         });
         let soil = scene.soil.as_ref().map(|so| SoilParams {
             grain_density: so.grain_density_kg_m3,

@@ -64,8 +64,9 @@ fn consolidation(dd: f64) -> &'static mudline::verify::Evaluation {
 }
 
 /// Terzaghi consolidation for the plate's load table, 5 % of q, Δd = 1.0 m
-/// (ten particles over the column's height). Measured 0.0478 with the
-/// corrected drag (0.0508 with the raw pair drag, when this test was ignored).
+/// (ten particles over the column's height). Measured 0.0117 with the
+/// continuity's lattice normalisation (0.0181 before it; 0.0478 with the
+/// hydrostatic δ-SPH form, 0.0508 with the raw pair drag, when this test was ignored).
 #[test]
 fn consolidation_coarse_within_5_percent() {
     let ev = consolidation(1.0);
@@ -84,10 +85,11 @@ fn consolidation_within_5_percent() {
 /// resolutions of a coarse column (10 and 20 particles over its height) are
 /// not in the asymptotic range.
 #[test]
-#[ignore = "misses target: 0.0181 → 0.0246 of q from Δd = 1 to 0.5 m (0.0192 at 0.25 m in `mudline verify`) with the linear \
-            δ-SPH form: the drainage runs ≈ 2 % of q behind Terzaghi at t = 2 s at every Δd (δ-SPH off: 0.99 / 1.28 / 0.91 %). \
-            With the hydrostatic form (before) the error fell, 4.78 / 1.32 / 0.51 %, because that form's own drainage, \
-            k ≈ n δ h g / c0 (40 % of k at Δd = 1 m, ∝ Δd), shrank with Δd while offsetting that lag"]
+#[ignore = "misses target: 0.0117 → 0.0199 of q from Δd = 1 to 0.5 m (0.0141 at 0.25 m in `mudline verify`; 0.0181 / \
+            0.0246 / 0.0192 before the continuity's lattice normalisation). At Δd 0.5 and 0.25 m the error is mostly the \
+            drained top's offset: at t = 2 s the excess pore pressure extrapolated to the soil surface is 282 / 173 Pa \
+            (1.9 / 1.2 % of q) instead of zero, falling with Δd from 0.5 m on; the ten-particle column at 1 m lies below \
+            that trend (docs/verification.md)"]
 fn consolidation_error_falls_as_spacing_halves() {
     let (coarse, fine) = (consolidation(1.0), consolidation(0.5));
     let p = mudline::verify::observed_order(coarse.errors[0], fine.errors[0], 1.0, 0.5);

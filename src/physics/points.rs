@@ -326,6 +326,11 @@ pub struct WaterParams {
     /// Packing relaxation per step (0 = off) and the square-lattice coverage C0 = Σ Δd² W.
     pub packing_relax: f64,
     pub lattice_coverage: f64,
+    /// 1 / m0 ([`Wendland2D::lattice_divergence`](crate::kernel::Wendland2D::lattice_divergence),
+    /// 0.964 at h = 1.2 Δd): the continuity rate's plain-gradient divergence
+    /// is divided by it, so a uniform compression changes ρ as it changes the
+    /// soil's porosity (whose corrected divergence is exact).
+    pub inv_lattice_divergence: f64,
 }
 
 /// Parameters of the soil phase.

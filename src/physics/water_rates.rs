@@ -416,6 +416,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
     let c0_cov = wp.lattice_coverage;
     let c0 = wp.tait.c0;
     let delta_hc = wp.delta * h * c0;
+    let inv_m0 = wp.inv_lattice_divergence;
     let (rate_acc, l_acc) = acc;
     let own_l = e.moments.is_none();
     for a in range {
@@ -427,8 +428,11 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             // Plain kernel gradient on purpose: then dρ/dt is the rate of the
             // kernel-sum packing and density stays tied to particle spacing; with
             // the per-particle correction the two drift apart in flow and the
-            // water slowly overcompacts (30 % in 20 s of U-tube flow).
-            let q = f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
+            // water slowly overcompacts (30 % in 20 s of U-tube flow). Divided by
+            // the lattice moment m0 (0.964), or a uniform compression changes ρ
+            // 3.6 % less than the soil's (corrected) porosity: the consolidation
+            // column then stored 5 % more water than its fluxes carried.
+            let q = inv_m0 * f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
             // δ-SPH share c: a gains A_b δhc c, b loses A_a δhc c
             let mut c = 0.0;
             if DELTA {

@@ -950,6 +950,17 @@ impl Simulation {
                     b.force_water_n[1] -= w.ghost_force[a][1];
                 }
             }
+            // and the hydrostatic pore pressure those pairs leave out
+            if let (Some(wp), Some(pts), true) = (&self.cfg.water, &self.work.water_pts, self.cfg.soil.is_some()) {
+                let ctx = self.cfg.ctx();
+                let (rho0, c0, g, level) = (wp.tait.rho0, wp.tait.c0, self.cfg.gravity, wp.reference_level);
+                let p_hyd = |z: f64| crate::scene::hydrostatic_pressure(rho0, c0, g, (level - z).max(0.0));
+                for b in self.state.bodies.iter_mut().filter(|b| b.ghost_walls && b.contacts_water) {
+                    let f = crate::structures::buried_faces::hydrostatic_face_force(&ctx, &b.current_shape(), pts, &w.mixture, p_hyd);
+                    b.force_water_n[0] += f[0];
+                    b.force_water_n[1] += f[1];
+                }
+            }
         }
     }
 

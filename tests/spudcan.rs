@@ -161,10 +161,11 @@ fn bin_mean(curve: &[(f64, f64, f64)], lo: f64, hi: f64) -> (f64, usize) {
 }
 
 #[test]
-#[ignore = "misses target: with the linear δ-SPH form (no pore drainage) the bin means are 390 / 564 / 751 / 914 / 904 / 954 kPa \
-            (Δd = 0.5 m): the d/D ∈ [0.20, 0.25) bin is 1.1 % below the one before it; the curve of the undrained dilatant sand \
-            carries particle-scale noise of that size (the hydrostatic form's drainage, k ≈ 2.7e-3 m/s against the scene's 1e-5, \
-            smoothed it)"]
+/// Measured (2026-12-18, with the buried faces' hydrostatic pore pressure in
+/// the body force and the lattice-normalised continuity): bin means 396 / 574
+/// / 756 / 925 / 945 / 996 kPa (Δd = 0.5 m). Before, without the pore
+/// pressure on the buried faces: 390 / 564 / 751 / 914 / 904 / 954 kPa, one
+/// bin 1.1 % below the one before it (the test was ignored).
 fn sand_resistance_rises_with_depth() {
     let run = sand_velocity_run();
     let bins: Vec<(f64, f64, usize)> = (0..6)
@@ -185,7 +186,8 @@ fn sand_resistance_rises_with_depth() {
     }
 }
 
-/// Measured: 0.954 MPa in [0.525, 1.028] MPa (Δd = 0.5 m, linear δ-SPH); with
+/// Measured: 0.996 MPa in [0.523, 1.024] MPa (Δd = 0.5 m, 2026-12-18, with the
+/// buried faces' hydrostatic pore pressure; 0.954 MPa before it); with
 /// the hydrostatic δ-SPH form, whose pore drainage (k ≈ 2.7e-3 m/s at this Δd)
 /// the sand's k = 1e-5 m/s did not stand against, 1.162 MPa (above the band).
 #[test]
@@ -269,10 +271,11 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// (docs/spudcan.md, sand). (All measured with the raw pair drag, before
 /// `soil.drag_velocity = "corrected"`; clay load control, below, settles.)
 #[test]
-#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.508e7 N (the velocity curve reaches it at \
-            d = 1.18 m): not settled after 11.1 s, d = 1.48 m, |v| up to 0.19 m/s over the last second (tol: |v| < 0.002 m/s, \
-            |Δd| ≤ 0.25 m; measured 2026-12-18, corrected drag, linear δ-SPH; with the raw pair drag: 1.40 m, 0.09–0.14 m/s): \
-            the resistance is rate dependent; undrained (k = 1e-7) it crept too (raw pair drag)"]
+#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.5887e7 N (the velocity curve reaches it at \
+            d = 1.200 m): not settled after 11.1 s, d = 1.454 m, |v| up to 0.177 m/s over the last second (tol: |v| < 0.002 m/s, \
+            |Δd| ≤ 0.25 m; measured 2026-12-18 with the buried faces' pore pressure and the lattice-normalised continuity; \
+            before: 1.508e7 N, 1.48 m, 0.19 m/s; raw pair drag: 1.40 m, 0.09–0.14 m/s): the resistance is rate dependent; \
+            undrained (k = 1e-7) it crept too (raw pair drag)"]
 fn sand_load_control_settles_on_the_velocity_curve() {
     let run = drained_sand_velocity_run();
     let scene = drained_sand_scene();
@@ -397,9 +400,11 @@ fn clay_load_control() -> &'static ClayLoadControl {
 /// by 4 mm in the last 8 s), and the clay carries the load (mean resistance
 /// force within 2 % of it: what the Newton law's damper takes at 1 % of the
 /// approach speed, c v / load ≈ 0.3 %, plus the probe's noise). Measured
-/// (2026-12-18, the scene's water αΠ = 0.1): 1.66e-3 m/s over the last 5 s,
-/// 1.1334e7 N against the load 1.1345e7 N; with the paper's αΠ = 0.01 the
-/// spudcan still crept at 7.1e-3 m/s (undamped water oscillation).
+/// (2026-12-18, the scene's water αΠ = 0.1, the buried faces' pore pressure
+/// in the body force): 2.37e-3 m/s over the last 5 s, 1.8004e7 N against the
+/// load 1.8020e7 N (before that force: 1.66e-3 m/s, 1.1334e7 against
+/// 1.1345e7 N); with the paper's αΠ = 0.01 the spudcan still crept at
+/// 7.1e-3 m/s (undamped water oscillation).
 #[test]
 fn clay_load_control_settles() {
     let c = clay_load_control();
@@ -412,11 +417,13 @@ fn clay_load_control_settles() {
 
 /// …and where the velocity-controlled curve reaches that load, within Δd/2.
 #[test]
-#[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.1345e7 N; the curve reaches it \
-            at d = 3.750 m) settles (1.7 mm/s over the last 5 s of 60 s, water αΠ 0.1) at d = 5.029 m, d/D 0.402, 1.28 m \
-            deeper (tol Δd/2 = 0.25 m): under the decelerating load-controlled push the clay resists less than the 0.5 m/s \
-            curve at the same depth (1.06e7 N at 4.43 m); not the rate: the 0.1 and 0.25 m/s curves carry as much or more \
-            at each depth (docs/spudcan.md)"]
+#[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.8020e7 N; the curve reaches it \
+            at d = 3.750 m) settles (2.4 mm/s over the last 5 s of 60 s) at d = 4.573 m, d/D 0.366, 0.82 m deeper (tol \
+            Δd/2 = 0.25 m; 1.28 m before the buried faces' pore pressure was in the body force). Not the speed (the 0.25 m/s \
+            curve: 143 against 146 kPa at d/D 0.3) but the stopping: slowed from 0.5 m/s to rest over 4 s on reaching \
+            d = 3.75 m, the force is 1.45–1.52e7 N while slowing, 1.36e7 N at rest, and relaxes to 1.04e7 N over the next 8 s \
+            (stopped within 0.1 s: 0.86–0.93e7 N at once); the artificial viscosities do not change that (water αΠ 0.01, or \
+            soil αΠ 0.01 and β 0). The clay relaxes under a spudcan at rest (docs/spudcan.md)"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let c = clay_load_control();
     let (d, _, _) = c.run.last_seconds(5.0);
@@ -598,7 +605,7 @@ fn clay_stable_at_the_cfl_step() {
 #[ignore = "solver misses target: in 1.2 s pore water separates from the clay skeleton (k = 2e-7 m/s) by up to \
             5.9e-2 m within D/2 + 2 m of the axis (rms 5.7e-3 m; worst starting on the axis, 0.75 m below the mudline) and \
             4.2e-3 m beyond (rms 2.0e-4 m, worst in the top row at r = 8.25 m), against a Darcy bound of 1.2e-5 m (tol \
-            1.2e-4 m); measured 2026-12-18 (corrected drag, linear δ-SPH; with the water's αΠ 0.1: 5.8e-2 m near); hydrostatic δ-SPH form: 6.8e-2 / 2.5e-3 m, raw \
+            1.2e-4 m); measured 2026-12-18 (corrected drag, linear δ-SPH; with the water's αΠ 0.1: 5.8e-2 m near; with the lattice-normalised continuity too: 5.75e-2 / 2.4e-3 m); hydrostatic δ-SPH form: 6.8e-2 / 2.5e-3 m, raw \
             pair drag: 6.3e-2 / 4.0e-3 m"]
 fn clay_pore_water_moves_with_the_skeleton() {
     let r = clay_run();

@@ -211,6 +211,8 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, ra
             fx -= x;
             fz -= z;
             if is_ghost {
+                // (less the hydrostatic p̂ of the difference form: the body gets
+                // that from `structures::buried_faces`)
                 let body = e.mirrors[pb.mirror as usize].body;
                 if body != super::walls::NONE && (bo == super::walls::NONE || bo == body) {
                     bo = body;

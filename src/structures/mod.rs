@@ -4,6 +4,7 @@
 //! Newton's law).
 
 pub mod body;
+pub mod buried_faces;
 pub mod contact;
 pub mod polygon;
 

@@ -196,14 +196,8 @@ fn ring_scale(mp: &MirrorParams, x: f64, x_g: f64) -> f64 {
 
 /// Index of the closed edge nearest to (x, z).
 fn nearest_edge(s: &Polygon, x: f64, z: f64) -> Option<usize> {
-    let v = &s.vertices;
-    let n = v.len();
     let mut best = (f64::INFINITY, None);
-    for i in 0..n {
-        if s.open_edge[i] {
-            continue;
-        }
-        let (a, b) = (v[i], v[(i + 1) % n]);
+    for (i, a, b) in s.closed_edges() {
         let (ex, ez) = (b[0] - a[0], b[1] - a[1]);
         let t = (((x - a[0]) * ex + (z - a[1]) * ez) / (ex * ex + ez * ez)).clamp(0.0, 1.0);
         let (fx, fz) = (a[0] + t * ex - x, a[1] + t * ez - z);
@@ -305,13 +299,7 @@ impl Walls {
             if x < s.bbox[0] - r || x > s.bbox[2] + r || z < s.bbox[1] - r || z > s.bbox[3] + r || s.contains(x, z) {
                 continue;
             }
-            let v = &s.vertices;
-            let n = v.len();
-            for i in 0..n {
-                if s.open_edge[i] {
-                    continue;
-                }
-                let (a, b) = (v[i], v[(i + 1) % n]);
+            for (i, a, b) in s.closed_edges() {
                 let (ex, ez) = (b[0] - a[0], b[1] - a[1]);
                 let len2 = ex * ex + ez * ez;
                 let t = ((x - a[0]) * ex + (z - a[1]) * ez) / len2;

@@ -26,14 +26,8 @@ pub fn hydrostatic_face_force(
     p_hyd: impl Fn(f64) -> f64,
 ) -> [f64; 2] {
     let k = ctx.kernel;
-    let v = &shape.vertices;
-    let n = v.len();
     let mut f = [0.0, 0.0];
-    for i in 0..n {
-        if shape.open_edge[i] {
-            continue;
-        }
-        let (a, b) = (v[i], v[(i + 1) % n]);
+    for (_, a, b) in shape.closed_edges() {
         let (ex, ez) = (b[0] - a[0], b[1] - a[1]);
         let len = (ex * ex + ez * ez).sqrt();
         if len == 0.0 {

@@ -62,19 +62,21 @@ impl Polygon {
         inside
     }
 
+    /// The closed edges as (index, start, end), counter-clockwise; open (axis)
+    /// edges left out.
+    pub fn closed_edges(&self) -> impl Iterator<Item = (usize, [f64; 2], [f64; 2])> + '_ {
+        let v = &self.vertices;
+        let n = v.len();
+        (0..n).filter(|&i| !self.open_edge[i]).map(move |i| (i, v[i], v[(i + 1) % n]))
+    }
+
     /// Signed distance from (x, z) to the nearest closed edge (positive outside)
     /// and the outward unit normal there. None if every edge is open.
     pub fn signed_distance(&self, x: f64, z: f64) -> Option<(f64, [f64; 2])> {
-        let v = &self.vertices;
-        let n = v.len();
         let mut best = f64::INFINITY;
         let mut best_normal = [0.0, 0.0];
         let mut best_foot = [0.0, 0.0];
-        for i in 0..n {
-            if self.open_edge[i] {
-                continue;
-            }
-            let (a, b) = (v[i], v[(i + 1) % n]);
+        for (_, a, b) in self.closed_edges() {
             let (ex, ez) = (b[0] - a[0], b[1] - a[1]);
             let len2 = ex * ex + ez * ez;
             if len2 == 0.0 {

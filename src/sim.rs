@@ -156,7 +156,7 @@ struct Work {
     /// Renormalised density gradients (linear δ-SPH).
     rho_grad: Vec<[f64; 2]>,
     /// dρ/dt of the water (the continuity sweep's accumulator).
-    rho_rate: Vec<f64>,
+    rho_rate: Vec<[f64; 2]>,
     /// Kernel factors of the water pairs, from the force pass to the continuity pass.
     pair_cache: PairCache,
 }
@@ -391,7 +391,7 @@ impl Simulation {
             + self.work.sscratch.capacity() * std::mem::size_of::<SoilPoint>()
             + self.work.dv.iter().map(|v| v.capacity() * 8).sum::<usize>()
             + (self.work.rho_grad.capacity() + self.work.soil_motion.0.capacity() + self.work.soil_motion.1.capacity()) * 16
-            + self.work.rho_rate.capacity() * 8
+            + self.work.rho_rate.capacity() * 16
             + self.work.corr.capacity() * 24
             + self.work.pair_cache.slots.capacity() * 8;
         let nb = &self.state.nbr;

@@ -268,7 +268,7 @@ pub fn water_continuity(
     rho: &mut [f64],
     dt: f64,
     kgc: &mut [[f64; 3]],
-    rate: &mut Vec<f64>,
+    rate: &mut Vec<[f64; 2]>,
     ww: &Neighbours,
     relax_per_s: f64,
     cache: Option<&PairCache>,
@@ -288,21 +288,32 @@ pub fn water_continuity(
         (true, true, true) => continuity_of::<true, true, true>,
     };
     rate.clear();
-    rate.resize(rho.len(), 0.0);
+    rate.resize(rho.len(), [0.0; 2]);
     kgc.par_iter_mut().with_min_len(4096).for_each(|l| *l = [0.0; 3]);
     let rows = Rows { starts: &water.idx.start, nx: ctx.grid.nx };
     for parity in 0..2 {
         let acc: ContinuityAcc = (&mut rate[..], &mut *kgc);
         sweep_phase(rows, parity, acc, &|range, base, acc: &mut ContinuityAcc| one(&e, range, base, acc));
     }
+    // The plain divergence of a linear velocity field is m0 = 0.964 of the
+    // true one where the support is full (`Wendland2D::lattice_divergence`):
+    // divided by m0 there, or a uniform compression changes ρ 3.6 % less than
+    // the soil's (corrected) porosity and the consolidation column stored 5 %
+    // more water than its fluxes carried. Ramped off as ½ tr L / m0 falls from
+    // 0.97 to 0.90 (free surfaces), where the truncated sum is no divergence
+    // of the flow and dividing it only deepens the surface's tension.
+    let inv_m0 = wp.inv_lattice_divergence;
+    let m0 = 1.0 / inv_m0;
     (rho, kgc).into_par_iter().zip(rate.par_iter()).enumerate().with_min_len(2048).for_each(|(a, ((rho, l), d))| {
-        *rho += dt * d;
-        *l = super::gradient_correction::correction_from(moments.map_or(*l, |m| m[a]));
+        let lm = moments.map_or(*l, |m| m[a]);
+        let full = ((0.5 * (lm[0] + lm[2]) / m0 - 0.90) / 0.07).clamp(0.0, 1.0);
+        *rho += dt * (d[0] + (1.0 + full * (inv_m0 - 1.0)) * d[1]);
+        *l = super::gradient_correction::correction_from(lm);
     });
 }
 
 /// Accumulators of [`water_continuity`]' sweep: dρ/dt and the moment matrix L.
-type ContinuityAcc<'a> = (&'a mut [f64], &'a mut [[f64; 3]]);
+type ContinuityAcc<'a> = (&'a mut [[f64; 2]], &'a mut [[f64; 3]]);
 /// ρ̃_b − ρ̃_a less the hydrostatic difference ρ̃ g/c² (z_a − z_b) (pair mean of
 /// ρ̃ g/c²): the dynamic density difference both δ-SPH forms diffuse and the
 /// linear form's gradient is taken of (one definition, or a quadratic field
@@ -418,23 +429,21 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
     let c0_cov = wp.lattice_coverage;
     let c0 = wp.tait.c0;
     let delta_hc = wp.delta * h * c0;
-    let inv_m0 = wp.inv_lattice_divergence;
     let (rate_acc, l_acc) = acc;
     let own_l = e.moments.is_none();
     for a in range {
         let pa = &water.pts[a];
-        let mut d = 0.0;
+        let (mut d, mut dv) = (0.0, 0.0);
         let mut l = [0.0; 3];
         let mut pair = |j: usize, is_ghost: bool, pb: &WaterPoint, dx: f64, dz: f64, r2: f64, f: f64, inv_r2e: f64| {
             let ldx = [-f * dx * dx, -f * dx * dz, -f * dz * dz];
             // Plain kernel gradient on purpose: then dρ/dt is the rate of the
             // kernel-sum packing and density stays tied to particle spacing; with
             // the per-particle correction the two drift apart in flow and the
-            // water slowly overcompacts (30 % in 20 s of U-tube flow). Divided by
-            // the lattice moment m0 (0.964), or a uniform compression changes ρ
-            // 3.6 % less than the soil's (corrected) porosity: the consolidation
-            // column then stored 5 % more water than its fluxes carried.
-            let q = inv_m0 * f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
+            // water slowly overcompacts (30 % in 20 s of U-tube flow). Summed
+            // apart, to be divided by the lattice moment where the support is
+            // full (see `water_continuity`).
+            let q = f * ((pa.vx - pb.vx) * dx + (pa.vz - pb.vz) * dz);
             // δ-SPH share c: a gains A_b δhc c, b loses A_a δhc c
             let mut c = 0.0;
             if DELTA {
@@ -454,7 +463,8 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
                 // the pair's mean porosity: what a gains, b loses (water conserved)
                 c = -delta_hc * 0.5 * (pa.n + pb.n) * psi * f * r2 * inv_r2e;
             }
-            d += pb.area * (pa.rho * q + c);
+            d += pb.area * c;
+            dv += pb.area * pa.rho * q;
             if own_l {
                 for (lk, x) in l.iter_mut().zip(ldx) {
                     *lk += pb.area * x;
@@ -462,7 +472,8 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             }
             if !is_ghost {
                 let i = j - base;
-                rate_acc[i] += pa.area * (pb.rho * q - c);
+                rate_acc[i][0] -= pa.area * c;
+                rate_acc[i][1] += pa.area * pb.rho * q;
                 if own_l {
                     for (lk, x) in l_acc[i].iter_mut().zip(ldx) {
                         *lk += pa.area * x;
@@ -497,7 +508,8 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
         }
         let i = a - base;
-        rate_acc[i] += d;
+        rate_acc[i][0] += d;
+        rate_acc[i][1] += dv;
         for (lk, x) in l_acc[i].iter_mut().zip(l) {
             *lk += x;
         }

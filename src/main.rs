@@ -46,6 +46,9 @@ enum Command {
         /// Run only the cases whose name contains this text.
         #[arg(long, value_name = "TEXT")]
         case: Option<String>,
+        /// Skip resolutions finer than this spacing Δd [m].
+        #[arg(long, value_name = "M")]
+        min_spacing: Option<f64>,
     },
     /// ISO 19905-1 bearing-capacity curve of a spudcan scene as CSV on stdout (d/D from 0 to --to).
     Iso {
@@ -78,7 +81,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run { scene, out, spacing, end_time, no_snapshots } => run(&scene, &out, spacing, end_time, !no_snapshots),
-        Command::Verify { quick, out, scenes, case } => verify(quick, &out, scenes, case),
+        Command::Verify { quick, out, scenes, case, min_spacing } => verify(quick, &out, scenes, case, min_spacing),
         Command::Iso { scene, to } => iso(&scene, to),
         Command::Bench { scene, spacing, steps, warmup, threads } => bench(scene, spacing, steps, warmup, threads),
     };
@@ -144,12 +147,12 @@ fn run(scene: &Path, out: &Path, spacing: Option<f64>, end_time: Option<f64>, sn
     }
 }
 
-fn verify(quick: bool, out: &Path, scenes: Option<PathBuf>, case: Option<String>) -> Result<ExitCode, Box<dyn std::error::Error>> {
+fn verify(quick: bool, out: &Path, scenes: Option<PathBuf>, case: Option<String>, min_spacing: Option<f64>) -> Result<ExitCode, Box<dyn std::error::Error>> {
     let scenes = match scenes {
         Some(d) => d,
         None => mudline::verify::default_scene_dir()?,
     };
-    let opts = mudline::verify::VerifyOptions { quick, out_dir: out.to_path_buf(), scene_dir: scenes, filter: case };
+    let opts = mudline::verify::VerifyOptions { quick, out_dir: out.to_path_buf(), scene_dir: scenes, filter: case, min_spacing_m: min_spacing };
     let report = mudline::verify::run_all(&opts, |msg| eprintln!("{msg}"))?;
     eprintln!("wrote {}", out.join("verify.md").display());
     Ok(if report.all_passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE })

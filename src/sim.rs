@@ -793,11 +793,11 @@ impl Simulation {
             return Err(StepError { message: format!("invalid time step {dt} s at t = {:.6} s", self.state.time_s) });
         }
 
+        let tau = if self.state.step == 0 { 0.5 * dt } else { 0.5 * (self.state.dt_prev_s + dt) };
         let t1 = Instant::now();
-        self.contact(dt_cfl);
+        self.contact(dt_cfl, tau);
         self.timers.contact_s += t1.elapsed().as_secs_f64();
 
-        let tau = if self.state.step == 0 { 0.5 * dt } else { 0.5 * (self.state.dt_prev_s + dt) };
         let t = self.state.time_s;
         for b in &mut self.state.bodies {
             b.update_velocity(t, dt, tau, dt_cfl);
@@ -871,7 +871,10 @@ impl Simulation {
     }
 
     /// Frictional contact of particles with every body (sequential: few particles, deterministic sums).
-    fn contact(&mut self, dt_c: f64) {
+    /// `ax`, `az` hold every other force's acceleration here: the stick force
+    /// cancels its tangential part over the kick `tau` (relative to the body's
+    /// current velocity; a body's own change of speed over the step is left out).
+    fn contact(&mut self, dt_c: f64, tau: f64) {
         let grid = &self.cfg.grid;
         let d_default = 0.5 * self.cfg.spacing_m;
         for b in &mut self.state.bodies {
@@ -903,7 +906,7 @@ impl Simulation {
                                 acc.2 += m[i];
                             }
                             if sd < d0 {
-                                let f = contact_force(m[i], sd, n, [vx[i] - vb[0], vz[i] - vb[1]], d0, damping, friction, dt_c);
+                                let f = contact_force(m[i], sd, n, [vx[i] - vb[0], vz[i] - vb[1]], [ax[i], az[i]], d0, damping, friction, dt_c, tau);
                                 if f != [0.0, 0.0] {
                                     ax[i] += f[0] / m[i];
                                     az[i] += f[1] / m[i];

@@ -43,7 +43,7 @@ fn run_writes_series_and_snapshots() {
 #[test]
 fn verify_quick_dam_break_writes_the_report() {
     let out = tmp("verify");
-    let opts = mudline::verify::VerifyOptions { quick: true, out_dir: out.clone(), scene_dir: scenes(), filter: Some("dam_break".into()) };
+    let opts = mudline::verify::VerifyOptions { quick: true, out_dir: out.clone(), scene_dir: scenes(), filter: Some("dam_break".into()), min_spacing_m: None };
     let report = mudline::verify::run_all(&opts, |_| {}).unwrap();
     assert_eq!(report.results.len(), 1);
     let r = &report.results[0];

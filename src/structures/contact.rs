@@ -2,13 +2,21 @@
 //! (method.md §3, Eqs. 44–46, after Wang et al. 2013).
 //!
 //! Normal: F_n = (1 − ς) (2m/Δt²) (d0 + G·n) n when the particle is within d0
-//! (G·n = −signed distance). Tangential trial (stick): F'_τ = −(2m/Δt²) Δu_τ with
-//! Δu_τ the tangential relative displacement over the step; capped at ξ |F_n|
-//! (Coulomb). The body receives the opposite force.
+//! (G·n = −signed distance). Tangential trial (stick, "no sliding permitted"):
+//! the force that makes the tangential relative displacement over the coming
+//! step zero, given the particle's other forces (the predictor of Wang et al.
+//! 2013): with the staggered velocity v_{n−½}, the kick τ and the relative
+//! acceleration a from every other force, F'_τ = −m (v_τ/τ + a_τ); capped at
+//! ξ |F_n| (Coulomb). The body receives the opposite force.
 //!
-//! Δt here is the contact time scale: the CFL step of the state, not a step
-//! shortened to land on an output time, so a short landing step cannot inflate
-//! the penalty.
+//! Without the a_τ share the stick was only a damper on the slip velocity:
+//! a particle under a steady tangential push below the Coulomb cap slid on at
+//! F Δt/(2m) (centimetres per second under a spudcan at rest), and the soil
+//! under a resting spudcan relaxed along its underside.
+//!
+//! Δt of the normal penalty is the contact time scale: the CFL step of the
+//! state, not a step shortened to land on an output time, so a short landing
+//! step cannot inflate the penalty.
 
 /// Contact force on a particle [N] (ring force in axisymmetric scenes), or
 /// [0, 0] when it is farther than d0.
@@ -19,10 +27,12 @@ pub fn contact_force(
     signed_distance: f64,
     normal: [f64; 2],
     v_rel: [f64; 2],
+    a_rel: [f64; 2],
     d0: f64,
     damping: f64,
     friction: f64,
     dt_contact: f64,
+    tau: f64,
 ) -> [f64; 2] {
     let pen = d0 - signed_distance;
     if pen <= 0.0 {
@@ -30,10 +40,13 @@ pub fn contact_force(
     }
     let k = 2.0 * mass / (dt_contact * dt_contact);
     let fn_mag = (1.0 - damping) * k * pen;
-    let vn = v_rel[0] * normal[0] + v_rel[1] * normal[1];
-    let vt = [v_rel[0] - vn * normal[0], v_rel[1] - vn * normal[1]];
-    // Δu_τ = v_τ Δt, so F'_τ = −(2m/Δt) v_τ
-    let mut ft = [-k * dt_contact * vt[0], -k * dt_contact * vt[1]];
+    let tangential = |v: [f64; 2]| {
+        let vn = v[0] * normal[0] + v[1] * normal[1];
+        [v[0] - vn * normal[0], v[1] - vn * normal[1]]
+    };
+    let (vt, at) = (tangential(v_rel), tangential(a_rel));
+    // v_τ,n+½ = v_τ + τ (a_τ + F'_τ/m) = 0
+    let mut ft = [-mass * (vt[0] / tau + at[0]), -mass * (vt[1] / tau + at[1])];
     let ft_mag = (ft[0] * ft[0] + ft[1] * ft[1]).sqrt();
     let cap = friction * fn_mag;
     if ft_mag > cap {
@@ -51,18 +64,25 @@ mod tests {
     fn normal_penalty_and_coulomb_cap() {
         let n = [0.0, 1.0];
         // outside d0: nothing
-        assert_eq!(contact_force(1.0, 0.06, n, [0.0, -1.0], 0.05, 0.05, 0.5, 1e-3), [0.0, 0.0]);
+        let (dt, tau) = (1e-3, 0.9e-3);
+        assert_eq!(contact_force(1.0, 0.06, n, [0.0, -1.0], [0.0; 2], 0.05, 0.05, 0.5, dt, tau), [0.0, 0.0]);
         // penetration 0.01 m, no tangential motion
-        let f = contact_force(2.0, 0.04, n, [0.0, -0.1], 0.05, 0.05, 0.5, 1e-3);
+        let f = contact_force(2.0, 0.04, n, [0.0, -0.1], [0.0, -9.81], 0.05, 0.05, 0.5, dt, tau);
         assert!((f[1] - 0.95 * 2.0 * 2.0 / 1e-6 * 0.01).abs() < 1e-6 && f[0] == 0.0);
         // sliding fast: tangential force capped at ξ|F_n| and opposes the slip
-        let f = contact_force(2.0, 0.04, n, [30.0, 0.0], 0.05, 0.05, 0.5, 1e-3);
+        let f = contact_force(2.0, 0.04, n, [30.0, 0.0], [0.0; 2], 0.05, 0.05, 0.5, dt, tau);
         assert!((f[0] + 0.5 * f[1]).abs() < 1e-6 * f[1]);
-        // slow slip: stick force −2m v/Δt below the cap
-        let f = contact_force(2.0, 0.04, n, [1e-5, 0.0], 0.05, 0.05, 0.5, 1e-3);
-        assert!((f[0] + 2.0 * 2.0 * 1e-5 / 1e-3).abs() < 1e-9);
+        // slow slip under a steady tangential push below the cap: the stick
+        // force stops the slip within the kick and holds the push (static
+        // friction), v_τ + τ (a_τ + F_τ/m) = 0
+        let (v, a) = (1e-5, 3.0);
+        let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, -9.81], 0.05, 0.05, 0.5, dt, tau);
+        assert!((v + tau * (a + f[0] / 2.0)).abs() < 1e-15);
+        // at rest under that push: the stick force is the push, −m a_τ
+        let f = contact_force(2.0, 0.04, n, [0.0, 0.0], [a, 0.0], 0.05, 0.05, 0.5, dt, tau);
+        assert!((f[0] + 2.0 * a).abs() < 1e-12);
         // frictionless (water): purely normal
-        let f = contact_force(2.0, 0.04, n, [3.0, 0.0], 0.05, 0.05, 0.0, 1e-3);
+        let f = contact_force(2.0, 0.04, n, [3.0, 0.0], [1.0, 0.0], 0.05, 0.05, 0.0, dt, tau);
         assert_eq!(f[0], 0.0);
     }
 }

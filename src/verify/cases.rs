@@ -49,6 +49,7 @@ pub fn registry() -> Vec<Case> {
             // T = 2.5 is t = 0.564 s for a = 1 m; a little margin for interpolation.
             end_time_s: Some(0.6),
             modify: None,
+            min_steps: None,
             measures: &[Measure { name: "max |Z_sph − Z_ref| / Z_ref over reference points with T ≤ 2.5", tolerance: 0.05 }],
             reference_source: "Martin & Moyce (1952), Phil. Trans. R. Soc. A 244, 312–324, Tables 2 and 6 \
                                (n² = 2, a = 2.25 in), transcribed in TormodLandet/Ocellaris \
@@ -60,17 +61,25 @@ pub fn registry() -> Vec<Case> {
         Case {
             name: "hydrostatic",
             description: "Water over saturated soil at rest: pore pressure stays hydrostatic and \
-                          effective stress geostatic over the whole run.",
+                          effective stress geostatic, over the whole run (start-up included) and at \
+                          its end, after at least 20,000 steps (the issue's reading).",
             scene_file: "hydrostatic.toml",
             spacings_m: &[0.2, 0.1, 0.05],
             end_time_s: None,
-            modify: None,
+            // The scene's CFL step is Δd / (181 m/s) (9,100 / 18,100 / 36,200
+            // steps in 10 s at Δd 0.2 / 0.1 / 0.05 m): 120 s/m · Δd is about
+            // 21,700 steps at every spacing; `min_steps` fails a run that
+            // takes fewer.
+            modify: Some(|s: &mut Scene| s.simulation.end_time_s = 120.0 * s.simulation.spacing_m),
+            min_steps: Some(20_000),
             measures: &[
                 Measure { name: "max over t of |p − ρ g (L − z)| / (ρ g (L − z)) at pore_pressure_base", tolerance: 0.01 },
                 Measure {
                     name: "max over t of |σ'zz − σ'zz,geo| / |σ'zz,geo| at effective_stress_zz_base, _mid",
                     tolerance: 0.02,
                 },
+                Measure { name: "the same for p at the end of the run (≥ 20,000 steps)", tolerance: 0.01 },
+                Measure { name: "the same for σ'zz at the end of the run (≥ 20,000 steps)", tolerance: 0.02 },
             ],
             reference_source: "hydrostatic p = ρ0 g (L − z) with L = water.reference_level_m; geostatic \
                                σ'zz = −γ' (z_s − z), γ' = (1 − n)(ρ̃s − ρ̃f) g, z_s the top of the soil region \
@@ -86,6 +95,7 @@ pub fn registry() -> Vec<Case> {
             spacings_m: &[1.0, 0.5, 0.25],
             end_time_s: None,
             modify: None,
+            min_steps: None,
             measures: CONSOLIDATION_MEASURES,
             reference_source: CONSOLIDATION_SOURCE,
             evaluate: consolidation,
@@ -111,6 +121,7 @@ pub fn registry() -> Vec<Case> {
                     }
                 }
             }),
+            min_steps: None,
             measures: CONSOLIDATION_MEASURES,
             reference_source: CONSOLIDATION_SOURCE,
             evaluate: consolidation,
@@ -125,6 +136,7 @@ pub fn registry() -> Vec<Case> {
             spacings_m: &[0.2, 0.1, 0.05],
             end_time_s: None,
             modify: None,
+            min_steps: None,
             measures: &[Measure { name: "max over 0–200 s of |δZ/δZ0 − exp(−2kt/L)| at level_difference", tolerance: 0.03 }],
             reference_source: "Darcy's law, δZ = δZ0 exp(−2k(t − t0)/L) (Wu et al. 2018, Eq. 51; \
                                src/reference/darcy.rs); δZ0 = the run's level difference at t = 0.",
@@ -244,6 +256,10 @@ fn hydrostatic(scene: &Scene, series: &Series) -> Result<Evaluation, String> {
     let p_ref = rho_f * g * (level - zp);
     let p = column(series, "pore_pressure_base")?;
     let e_p = max_rel(p, p_ref);
+    // (an empty series has no end state: infinite)
+    let end_rel = |col: &[f64], reference: f64| col.last().map_or(f64::INFINITY, |&v| max_rel(&[v], reference));
+    let e_p_end = end_rel(p, p_ref);
+    let mut e_s_end: f64 = 0.0;
 
     let mut e_s: f64 = 0.0;
     let mut sph = vec![Curve {
@@ -256,6 +272,7 @@ fn hydrostatic(scene: &Scene, series: &Series) -> Result<Evaluation, String> {
         let s_ref = -gamma_eff * (surface - z);
         let col = column(series, name)?;
         let e = max_rel(col, s_ref);
+        e_s_end = e_s_end.max(end_rel(col, s_ref));
         if e >= e_s {
             e_s = e;
             worst = name.into();
@@ -268,7 +285,7 @@ fn hydrostatic(scene: &Scene, series: &Series) -> Result<Evaluation, String> {
     let t_end = series.time_s.last().copied().unwrap_or(0.0);
     let reference = vec![Curve { label: "hydrostatic / geostatic (= 1)".into(), points: (0..=10).map(|k| (t_end * k as f64 / 10.0, 1.0)).collect() }];
     Ok(Evaluation {
-        errors: vec![e_p, e_s],
+        errors: vec![e_p, e_s, e_p_end, e_s_end],
         sph,
         reference,
         samples: Vec::new(),

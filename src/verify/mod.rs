@@ -69,6 +69,9 @@ pub struct Case {
     pub end_time_s: Option<f64>,
     /// A change to the scene before it runs (a variant of a scene file), stated in `description`.
     pub modify: Option<fn(&mut Scene)>,
+    /// Fewest steps a run must take for its measures to mean what they say
+    /// (a run that ends earlier fails, naming the count).
+    pub min_steps: Option<u64>,
     /// The error measures (verify.csv has one row per run and measure).
     pub measures: &'static [Measure],
     /// Where the reference comes from (for the report).
@@ -116,6 +119,8 @@ pub struct VerifyOptions {
     pub scene_dir: PathBuf,
     /// Only cases whose name contains this.
     pub filter: Option<String>,
+    /// Skip resolutions finer than this Δd [m] (None: every one).
+    pub min_spacing_m: Option<f64>,
 }
 
 /// `examples/scenes` below the working directory, else in the source tree.
@@ -159,7 +164,7 @@ pub fn run_all(opts: &VerifyOptions, mut log: impl FnMut(&str)) -> Result<Report
             continue;
         }
         let spacings: &[f64] = if opts.quick { &case.spacings_m[..1] } else { case.spacings_m };
-        for &dd in spacings {
+        for &dd in spacings.iter().filter(|&&dd| opts.min_spacing_m.is_none_or(|m| dd >= m)) {
             log(&format!("{}: Δd = {dd} m ...", case.name));
             let r = run_case(&case, &scene_path, dd, &opts.out_dir);
             let vals: Vec<String> = r
@@ -241,6 +246,8 @@ fn run_case(case: &Case, scene_path: &Path, dd: f64, out_dir: &Path) -> RunResul
     r.particle_steps_per_s = summary.particle_steps_per_s();
     if let Some(e) = &summary.error {
         r.failure = Some(format!("solver stopped at t = {:.6} s: {e}", summary.time_s));
+    } else if let Some(n) = case.min_steps.filter(|&n| summary.steps < n) {
+        r.failure = Some(format!("the run took {} steps; its measures need at least {n}", summary.steps));
     }
     match (case.evaluate)(&scene, &summary.series) {
         Ok(ev) if ev.errors.len() != case.measures.len() => {
@@ -296,8 +303,9 @@ fn write_markdown(report: &Report, opts: &VerifyOptions, path: &Path) -> Result<
     let mut s = String::from("# mudline verification\n\n");
     let _ = writeln!(
         s,
-        "Mode: {}. Scenes from `{}`. Every run's series is in `<case>/dd_<Δd>/series.csv`.\n",
+        "Mode: {}{}. Scenes from `{}`. Every run's series is in `<case>/dd_<Δd>/series.csv`.\n",
         if opts.quick { "quick (coarsest resolution only)" } else { "full" },
+        opts.min_spacing_m.map(|m| format!(", resolutions finer than Δd = {m} m skipped")).unwrap_or_default(),
         opts.scene_dir.display()
     );
     s.push_str("| case | Δd [m] | particles | steps | wall [s] | particle-steps/s | error measure | error | tolerance | result |\n");

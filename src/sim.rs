@@ -892,6 +892,7 @@ impl Simulation {
             let (c1x, c1z) = grid.coords_clamped(shape.bbox[2] + search, shape.bbox[3] + search);
             let vb = b.velocity_m_s;
             let damping = b.contact_damping;
+            let stick = b.stick;
             #[allow(clippy::too_many_arguments)]
             let each = |d0: f64, idx: &CellIndex, x: &[f64], z: &[f64], vx: &[f64], vz: &[f64], m: &[f64], ax: &mut [f64], az: &mut [f64], friction: f64, acc: &mut ([f64; 2], f64, f64, usize)| {
                 for cz in c0z..=c1z {
@@ -906,7 +907,7 @@ impl Simulation {
                                 acc.2 += m[i];
                             }
                             if sd < d0 {
-                                let f = contact_force(m[i], sd, n, [vx[i] - vb[0], vz[i] - vb[1]], [ax[i], az[i]], d0, damping, friction, dt_c, tau);
+                                let f = contact_force(m[i], sd, n, [vx[i] - vb[0], vz[i] - vb[1]], [ax[i], az[i]], d0, damping, friction, dt_c, tau, stick);
                                 if f != [0.0, 0.0] {
                                     ax[i] += f[0] / m[i];
                                     az[i] += f[1] / m[i];
@@ -1282,6 +1283,7 @@ fn build_bodies(scene: &Scene) -> Result<Vec<Body>, SceneError> {
             contact_distance_m: b.contact_distance_m.unwrap_or(0.0),
             ghost_walls: b.ghost_walls,
             contact_damping: b.contact_damping,
+            stick: b.stick,
             projected_area_m2: projected,
             spudcan,
             force_soil_n: [0.0, 0.0],

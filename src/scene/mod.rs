@@ -445,6 +445,11 @@ pub struct BodySection {
     /// frictional contact). The body must be convex.
     #[serde(default)]
     pub ghost_walls: bool,
+    /// Form of the tangential stick force against soil and water: "velocity"
+    /// (default, the paper's printed form, a damper on the slip) or
+    /// "predictor" (holds static friction; structures::contact).
+    #[serde(default)]
+    pub stick: crate::structures::contact::Stick,
 }
 
 fn yes() -> bool {

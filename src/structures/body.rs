@@ -42,6 +42,8 @@ pub struct Body {
     #[serde(default)]
     pub ghost_walls: bool,
     pub contact_damping: f64,
+    #[serde(default)]
+    pub stick: super::contact::Stick,
     /// Projected area for stresses: width (plane strain, per metre) or π R² [m²].
     pub projected_area_m2: f64,
     pub spudcan: Option<SpudcanDims>,

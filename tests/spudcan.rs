@@ -301,21 +301,15 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// (docs/spudcan.md, sand). (All measured with the raw pair drag, before
 /// `soil.drag_velocity = "corrected"`; clay load control, below, settles.)
 #[test]
-#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.5887e7 N (the velocity curve reaches it at \
-            d = 1.200 m): not settled after 11.1 s, d = 1.454 m, |v| up to 0.177 m/s over the last second (tol: |v| < 0.002 m/s, \
-            |Δd| ≤ 0.25 m; measured 2026-12-18 with the buried faces' pore pressure and the lattice-normalised continuity; \
-            before: 1.508e7 N, 1.48 m, 0.19 m/s; raw pair drag: 1.40 m, 0.09–0.14 m/s): the resistance is rate dependent; \
+#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.5945e7 N (the velocity curve reaches it at \
+            d = 1.200 m): not settled after 11.1 s, d = 1.462 m, |v| up to 0.179 m/s over the last second (tol: |v| < 0.002 m/s, \
+            |Δd| ≤ 0.25 m; measured 2026-12-18 with the lattice normalisation ramped off at free surfaces; with it everywhere \
+            1.5887e7 N, 1.454 m, 0.177 m/s; before the buried faces' pore pressure: 1.508e7 N, 1.48 m, 0.19 m/s; raw pair drag: \
+            1.40 m, 0.09–0.14 m/s): the resistance is rate dependent; \
             undrained (k = 1e-7) it crept too (raw pair drag); with the predictor stick (by hand, 2026-12-18): load 1.4021e7 N at \
             d = 1.053 m, d = 1.280 m after 11.1 s, 0.064 m/s and slowing; V = v D / cv = 0.084 is not drained for this sand"]
 fn sand_load_control_settles_on_the_velocity_curve() {
-    let run = drained_sand_velocity_run();
-    let scene = drained_sand_scene();
-    let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
-    let (load, d_curve) = load_at(&run.curve, 0.2, diameter_m);
-    let e = scene.soil.as_ref().unwrap().youngs_modulus_pa;
-    // time to get there at 0.2 m/s, plus 3 s to settle
-    let t_end = (d_curve + 0.54) / 0.2 + 3.0;
-    let lc = load_control_run(scene, load, e, 0.2, t_end);
+    let (load, d_curve, lc) = sand_load_control(drained_sand_velocity_run(), drained_sand_scene(), 3.0);
     let (d_settled, vmax, _) = lc.last_seconds(1.0);
     eprintln!("load {load:.4e} N: curve reaches it at d = {d_curve:.3} m; settled at d = {d_settled:.3} m, max |v| over the last 1 s {vmax:.2e} m/s");
     assert!(vmax < 0.01 * 0.2, "the spudcan has not settled: |v| up to {vmax:.3e} m/s over the last second");
@@ -341,13 +335,7 @@ fn sand_load_control_settles_on_the_velocity_curve() {
 /// 1.7e-2 m/s (the slip damper cannot hold the sand under the spudcan).
 #[test]
 fn dry_sand_load_control_settles_on_the_velocity_curve() {
-    let run = dry_sand_velocity_run();
-    let scene = dry_sand_scene();
-    let ShapeSection::Spudcan { diameter_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
-    let (load, d_curve) = load_at(&run.curve, 0.2, diameter_m);
-    let e = scene.soil.as_ref().unwrap().youngs_modulus_pa;
-    let t_end = (d_curve + 0.54) / 0.2 + 8.0;
-    let lc = load_control_run(scene, load, e, 0.2, t_end);
+    let (load, d_curve, lc) = sand_load_control(dry_sand_velocity_run(), dry_sand_scene(), 8.0);
     let (d_settled, vmax, f) = lc.last_seconds(2.0);
     let v = lc.mean_speed(2.0);
     eprintln!(
@@ -360,6 +348,19 @@ fn dry_sand_load_control_settles_on_the_velocity_curve() {
         "settled at d = {d_settled:.3} m, the velocity curve reaches the load at d = {d_curve:.3} m (tolerance {} m)",
         0.5 * SAND_DD
     );
+}
+
+/// The sand load-control procedure of the tests above: the load is `run`'s
+/// force where it passes d/D = 0.2; the spudcan starts from the mudline under
+/// it (Newton's law, at most 0.2 m/s) until `settle_s` past the time to reach
+/// the curve's penetration for that load at 0.2 m/s (tip from the mudline:
+/// penetration + Lb). Returns (load [N], that penetration [m], the run).
+fn sand_load_control(run: &VelocityRun, scene: Scene, settle_s: f64) -> (f64, f64, LoadRun) {
+    let ShapeSection::Spudcan { diameter_m, underside_height_m, .. } = scene.bodies[0].shape else { panic!("not a spudcan") };
+    let (load, d_curve) = load_at(&run.curve, 0.2, diameter_m);
+    let e = scene.soil.as_ref().unwrap().youngs_modulus_pa;
+    let t_end = (d_curve + underside_height_m) / 0.2 + settle_s;
+    (load, d_curve, load_control_run(scene, load, e, 0.2, t_end))
 }
 
 /// The load where a velocity-controlled curve crosses d/D = `at`, and the

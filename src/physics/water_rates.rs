@@ -306,10 +306,18 @@ pub fn water_continuity(
     let m0 = 1.0 / inv_m0;
     (rho, kgc).into_par_iter().zip(rate.par_iter()).enumerate().with_min_len(2048).for_each(|(a, ((rho, l), d))| {
         let lm = moments.map_or(*l, |m| m[a]);
-        let full = ((0.5 * (lm[0] + lm[2]) / m0 - 0.90) / 0.07).clamp(0.0, 1.0);
+        let full = full_support(0.5 * (lm[0] + lm[2]) / m0);
         *rho += dt * (d[0] + (1.0 + full * (inv_m0 - 1.0)) * d[1]);
         *l = super::gradient_correction::correction_from(lm);
     });
+}
+
+/// 1 where a particle's kernel support is full, 0 at a free surface, ramped
+/// as `ratio` (its kernel sum over the full lattice's) falls from 0.97 to 0.90:
+/// the packing relaxation's and the lattice normalisation's one criterion.
+#[inline(always)]
+fn full_support(ratio: f64) -> f64 {
+    ((ratio - 0.90) / 0.07).clamp(0.0, 1.0)
 }
 
 /// Accumulators of [`water_continuity`]' sweep: dρ/dt and the moment matrix L.
@@ -501,7 +509,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             // 0.90 C0: free surfaces)
             let mut cov = 0.0;
             e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, _, _, r2| cov += pb.area * k.w(r2.sqrt()));
-            let full = ((cov / c0_cov - 0.90) / 0.07).clamp(0.0, 1.0);
+            let full = full_support(cov / c0_cov);
             d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
         }
         if ctx.axisymmetric {

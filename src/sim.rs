@@ -106,6 +106,8 @@ pub struct Config {
     pub drag_refine: Option<(f64, usize)>,
     /// The drag acts on the corrected relative velocity (`soil.drag_velocity`).
     pub drag_corrected: bool,
+    /// Sub-intervals of each kick and drag (`soil.drag_substeps`; 1 without soil or water).
+    pub drag_substeps: usize,
     /// The force pass keeps (1/r) dW/dr of each water pair for the continuity
     /// pass: water-only scenes (with soil a particle holds ~1 KiB without the
     /// cache, and the water passes are a small part of the step).
@@ -273,6 +275,10 @@ impl Simulation {
                 _ => None,
             },
             drag_corrected: scene.soil.as_ref().is_some_and(|so| so.drag_velocity == crate::scene::DragVelocity::Corrected),
+            drag_substeps: match (&scene.soil, &scene.water) {
+                (Some(so), Some(_)) => so.drag_substeps as usize,
+                _ => 1,
+            },
             pair_cache: scene.soil.is_none(),
         };
         let threads = s.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
@@ -968,8 +974,17 @@ impl Simulation {
         }
     }
 
-    /// v_{n+½} = v_{n−½} + τ a_n, then the semi-implicit drag over τ.
+    /// v_{n+½} = v_{n−½} + τ a_n with the semi-implicit drag, in
+    /// `drag_substeps` equal sub-intervals (kick, then drag, in each).
     fn kick(&mut self, tau: f64) {
+        let n = self.cfg.drag_substeps;
+        for _ in 0..n {
+            self.kick_interval(tau / n as f64);
+        }
+    }
+
+    /// v += τ a, then the semi-implicit drag over τ.
+    fn kick_interval(&mut self, tau: f64) {
         let t0 = Instant::now();
         let kick2 = |vx: &mut [f64], vz: &mut [f64], ax: &[f64], az: &[f64]| {
             (vx, vz).into_par_iter().zip((ax, az)).with_min_len(2048).for_each(|((vx, vz), (ax, az))| {

@@ -62,6 +62,13 @@ fn porosity_above_one_names_the_key_and_the_range() {
 }
 
 #[test]
+fn zero_drag_substeps_names_the_key_and_the_range() {
+    let e = scene_error(&edit(&hydrostatic_text(), "porosity = 0.4 ", "porosity = 0.4\ndrag_substeps = 0 "));
+    assert_eq!(e.key, "soil.drag_substeps", "{e}");
+    assert!(e.message.contains("[1, 64]"), "{e}");
+}
+
+#[test]
 fn missing_or_empty_regions_name_the_key() {
     let text = hydrostatic_text();
     // no [[soil.regions]] table at all: a parse error naming the field and the line of [soil]

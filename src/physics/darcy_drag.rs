@@ -478,6 +478,67 @@ mod tests {
         }
     }
 
+    /// `soil.drag_substeps`: a water particle pushed by a force its soil
+    /// neighbours do not feel keeps a steady slip of order τ Δa under stiff
+    /// drag (the pair formula's locality); N sub-intervals of kick and drag
+    /// divide it by N, and uniform fields keep the Darcy terminal velocity.
+    #[test]
+    fn substeps_divide_the_particle_scale_slip() {
+        let mut seed = 7;
+        let n = 40;
+        let (pairs, m_s, m_f) = setup(&mut seed, n);
+        let mut c_s = vec![0.0; n];
+        for &(i, _, c) in &pairs {
+            c_s[i] += c;
+        }
+        let tau = 1.0e-3;
+        let mean_rate: f64 = c_s.iter().zip(&m_s).map(|(c, m)| c / m).sum::<f64>() / n as f64;
+        let pairs: Vec<_> = pairs.iter().map(|&(i, a, c)| (i, a, c * 1.0e4 / (tau * mean_rate))).collect();
+        let pushed = n / 2;
+        let push = 10.0; // extra acceleration of one water particle [m/s²]
+        let slip = |substeps: usize| {
+            let (mut v_s, mut v_f) = (vec![0.0; n], vec![0.0; n]);
+            for _ in 0..200 {
+                for _ in 0..substeps {
+                    let t = tau / substeps as f64;
+                    v_f[pushed] += t * push;
+                    relax_pairs(&pairs, t, &m_s, &m_f, &mut v_s, &mut v_f);
+                }
+            }
+            // against the mass-weighted mean of its soil neighbours
+            let (mut sw, mut sv) = (0.0, 0.0);
+            for &(i, a, c) in &pairs {
+                if a == pushed {
+                    sw += c;
+                    sv += c * v_s[i];
+                }
+            }
+            v_f[pushed] - sv / sw
+        };
+        let (s1, s4) = (slip(1), slip(4));
+        // Darcy for this push is push m_f / C_a ≈ 1e-7 × τ push: the pair formula's slip is of order τ push
+        assert!(s1 > 0.1 * tau * push && s1 < tau * push, "one interval: slip {s1:.3e} m/s, τ Δa = {:.3e}", tau * push);
+        assert!((s4 / s1 - 0.25).abs() < 0.05, "four intervals: slip {s4:.3e} against {s1:.3e} m/s (ratio {:.3})", s4 / s1);
+
+        // uniform fields: N sub-intervals still end on the Darcy terminal velocity
+        let (ks, kf) = (5.0e4, 2.0e5);
+        let (ms, mf) = (2.0f64, 0.5f64);
+        let c = ks * ms;
+        let (mut vs, mut vf) = (0.0f64, 0.0f64);
+        for _ in 0..200 {
+            for _ in 0..4 {
+                let t = tau / 4.0;
+                vs -= t;
+                vf += 3.0 * t;
+                let j = pair_impulse(c, t, vf - vs, c / ms, c / mf);
+                vs += j / ms;
+                vf -= j / mf;
+            }
+        }
+        let expected = 4.0 / (ks + kf);
+        assert!(((vf - vs) - expected).abs() < 1e-12, "{} vs {expected}", vf - vs);
+    }
+
     /// Uniform fields: exactly backward Euler, so a constant difference of other
     /// accelerations gives the Darcy terminal relative velocity at any τ.
     #[test]

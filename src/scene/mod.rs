@@ -307,6 +307,13 @@ pub struct SoilSection {
     /// viscosity exact and locks a stiff mixture.
     #[serde(default = "default_drag_iterations")]
     pub drag_iterations: u32,
+    /// Sub-intervals of each step's kick and drag [-]. The pair formula damps a
+    /// particle-scale slip only by ρs(1−n)/(ρs(1−n) + ρf n) per update, so under
+    /// stiff drag a force one phase feels and its neighbours do not (a wall, a
+    /// pressure jump) leaves a steady slip of about τ Δa per step where Darcy
+    /// allows Δa ρ/K; N sub-intervals divide that by N at N times the drag's cost.
+    #[serde(default = "default_drag_substeps")]
+    pub drag_substeps: u32,
     /// The refinement stops when the largest velocity residual is below this
     /// fraction of k (the Darcy seepage speed at unit hydraulic gradient) [-].
     #[serde(default = "default_drag_tolerance")]
@@ -331,6 +338,10 @@ pub enum DragVelocity {
 
 fn default_drag_iterations() -> u32 {
     0
+}
+
+fn default_drag_substeps() -> u32 {
+    1
 }
 
 fn default_drag_tolerance() -> f64 {

@@ -216,6 +216,7 @@ impl Scene {
                     "must be 0 unless soil.drag_velocity = \"particle\": the refinement solves the pair system of raw particle velocities",
                 ));
             }
+            range("soil.drag_substeps", so.drag_substeps as f64, 1.0, true, 64.0, true)?;
             range("soil.drag_tolerance", so.drag_tolerance, 0.0, false, 1.0, true)?;
             non_negative("soil.artificial_viscosity", so.artificial_viscosity)?;
             non_negative("soil.artificial_viscosity_beta", so.artificial_viscosity_beta)?;

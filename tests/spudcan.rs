@@ -220,6 +220,9 @@ fn sand_resistance_rises_with_depth() {
 /// near the drained band's top (docs/spudcan.md); with
 /// the hydrostatic δ-SPH form, whose pore drainage (k ≈ 2.7e-3 m/s at this Δd)
 /// the sand's k = 1e-5 m/s did not stand against, 1.162 MPa (above the band).
+/// It passes with the pair drag's numerical dissipation (43 % of the spudcan's
+/// work in this run): with `soil.drag_substeps` = 4 the run gives 1.73 MPa
+/// (docs/spudcan.md, first block), so this band is not evidence of the physics.
 #[test]
 fn sand_resistance_within_iso_band() {
     let run = sand_velocity_run();

@@ -312,6 +312,10 @@ pub struct SoilSection {
     /// stiff drag a force one phase feels and its neighbours do not (a wall, a
     /// pressure jump) leaves a steady slip of about τ Δa per step where Darcy
     /// allows Δa ρ/K; N sub-intervals divide that by N at N times the drag's cost.
+    /// They also raise the pair formula's cap on the drag's spurious viscosity
+    /// (a shared motion that is not smooth within a kernel, e.g. at the spudcan),
+    /// about ρ h² N/τ: in the clay spudcan the resistance then grows with N and
+    /// with speed (docs/spudcan.md), so 1 stays the default.
     #[serde(default = "default_drag_substeps")]
     pub drag_substeps: u32,
     /// The refinement stops when the largest velocity residual is below this

@@ -24,7 +24,7 @@ use crate::grid::{CellGrid, CellIndex};
 use crate::neighbours::Neighbours;
 use crate::kernel::Wendland2D;
 use crate::particles::{Soil, Water};
-use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, volume_coefficient, DragRefine, DragVelocities};
+use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, volume_coefficient, DragRefine, DragVelocities, Relative};
 use crate::physics::drucker_prager::{moduli, DruckerPrager};
 use crate::physics::eos::Tait;
 use crate::physics::gradient_correction;
@@ -104,8 +104,8 @@ pub struct Config {
     pub skin_m: f64,
     /// Drag refinement: (largest velocity residual [m/s], most iterations); None: pair formula only.
     pub drag_refine: Option<(f64, usize)>,
-    /// The drag acts on the corrected relative velocity (`soil.drag_velocity`).
-    pub drag_corrected: bool,
+    /// The relative velocity of the drag (`soil.drag_velocity`).
+    pub drag_velocity: crate::scene::DragVelocity,
     /// Sub-intervals of each kick and drag (`soil.drag_substeps`; 1 without soil or water).
     pub drag_substeps: usize,
     /// The force pass keeps (1/r) dW/dr of each water pair for the continuity
@@ -274,7 +274,7 @@ impl Simulation {
                 }
                 _ => None,
             },
-            drag_corrected: scene.soil.as_ref().is_some_and(|so| so.drag_velocity == crate::scene::DragVelocity::Corrected),
+            drag_velocity: scene.soil.as_ref().map(|so| so.drag_velocity).unwrap_or_default(),
             drag_substeps: match (&scene.soil, &scene.water) {
                 (Some(so), Some(_)) => so.drag_substeps as usize,
                 _ => 1,
@@ -1012,16 +1012,23 @@ impl Simulation {
             d3.resize(w.len(), 0.0);
             let v = DragVelocities { soil_vx: &s.vx, soil_vz: &s.vz, water_vx: &w.vx, water_vz: &w.vz };
             let nb = &self.state.nbr;
-            let soil_motion = if self.cfg.drag_corrected {
-                let (at_s, at_w) = &mut self.work.soil_motion;
-                at_s.resize(s.len(), [0.0; 2]);
-                at_w.resize(w.len(), [0.0; 2]);
-                soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, at_s, at_w);
-                Some((&at_s[..], &at_w[..]))
-            } else {
-                None
+            use crate::scene::DragVelocity;
+            let (at_s, at_w) = &mut self.work.soil_motion;
+            let relative = match self.cfg.drag_velocity {
+                DragVelocity::Particle => Relative::Raw,
+                DragVelocity::Corrected => {
+                    at_s.resize(s.len(), [0.0; 2]);
+                    at_w.resize(w.len(), [0.0; 2]);
+                    soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, Some(&mut at_s[..]), at_w);
+                    Relative::Corrected { at_soil: &at_s[..], at_water: &at_w[..] }
+                }
+                DragVelocity::WaterSlip => {
+                    at_w.resize(w.len(), [0.0; 2]);
+                    soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, None, at_w);
+                    Relative::WaterSlip { at_water: &at_w[..] }
+                }
             };
-            drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, soil_motion);
+            drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, relative);
             if let Some((tol, iterations)) = self.cfg.drag_refine {
                 let refine = &mut self.work.drag;
                 refine.solve(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, tol, iterations);

@@ -28,7 +28,7 @@
 mod common;
 
 use common::Lcg;
-use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, DragRefine, DragVelocities};
+use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, DragRefine, DragVelocities, Relative};
 use mudline::physics::points::{PointSet, SoilPoint, WaterPoint};
 use mudline::physics::soil_rates::soil_forces;
 use mudline::physics::water_rates::water_forces;
@@ -343,13 +343,14 @@ fn all_pair_forces_in_mixture_conserve_z_momentum_axisymmetric() {
 /// too, the pair weight w̄ being symmetric). Run with a sand-like k = 1e-4 m/s
 /// and with the clay's k = 2e-7 m/s, where τ C/m ~ 1e4 (far past the explicit
 /// limit), with random velocities of both phases; for both relative
-/// velocities the drag can act on (raw pair, smoothed at the same point).
+/// velocities the drag can act on (raw pair, corrected, water slip).
 fn drag(axisymmetric: bool, permeability: f64) {
-    drag_form(axisymmetric, permeability, false);
-    drag_form(axisymmetric, permeability, true);
+    for form in [mudline::scene::DragVelocity::Particle, mudline::scene::DragVelocity::Corrected, mudline::scene::DragVelocity::WaterSlip] {
+        drag_form(axisymmetric, permeability, form);
+    }
 }
 
-fn drag_form(axisymmetric: bool, permeability: f64, smoothed: bool) {
+fn drag_form(axisymmetric: bool, permeability: f64, form: mudline::scene::DragVelocity) {
     let sim = randomised(Phases::Both, axisymmetric, permeability, 53);
     let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
     let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
@@ -368,11 +369,11 @@ fn drag_form(axisymmetric: bool, permeability: f64, smoothed: bool) {
     let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
     let nb = sim.neighbour_lists();
     let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
-    let rel = if smoothed {
-        soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, &mut rs, &mut rw);
-        Some((&rs[..], &rw[..]))
-    } else {
-        None
+    soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+    let rel = match form {
+        mudline::scene::DragVelocity::Particle => Relative::Raw,
+        mudline::scene::DragVelocity::Corrected => Relative::Corrected { at_soil: &rs[..], at_water: &rw[..] },
+        mudline::scene::DragVelocity::WaterSlip => Relative::WaterSlip { at_water: &rw[..] },
     };
     drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
     let (mut px, mut pz, mut abs) = (0.0, 0.0, 0.0);
@@ -386,7 +387,7 @@ fn drag_form(axisymmetric: bool, permeability: f64, smoothed: bool) {
         pz += p.m * dw1[k];
         abs += (p.m * dw0[k]).abs() + (p.m * dw1[k]).abs();
     }
-    check(&format!("semi-implicit drag, k = {permeability:e} m/s, smoothed {smoothed}"), (px, pz, abs), true);
+    check(&format!("semi-implicit drag, k = {permeability:e} m/s, relative velocity {form:?}"), (px, pz, abs), true);
     // and the drag totals the kick relies on are the sums of the same pair coefficients
     let cs: f64 = as_.drag.iter().sum();
     let cw: f64 = aw.drag.iter().sum();
@@ -433,7 +434,7 @@ fn refined_stiff_drag_conserves_momentum_and_solves_backward_euler() {
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
         let nb = sim.neighbour_lists();
         let ctx = sim.cfg.ctx();
-        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, None);
+        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::Raw);
         let tol = 1e-6;
         let mut refine = DragRefine::default();
         refine.solve(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, tol, 2000);
@@ -600,10 +601,10 @@ fn a_shared_motion_is_not_dragged() {
         let (wvx, wvz): (Vec<f64>, Vec<f64>) = w.pts.iter().map(|p| (uw(p.x, p.z)[0], uw(p.x, p.z)[1])).unzip();
         let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
         let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
-        soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, &mut rs, &mut rw);
+        soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
         let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
-        let rel = if corrected { Some((&rs[..], &rw[..])) } else { None };
+        let rel = if corrected { Relative::Corrected { at_soil: &rs[..], at_water: &rw[..] } } else { Relative::Raw };
         drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
         let inner_s: Vec<[f64; 2]> = s.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [ds0[k], ds1[k]]).collect();
         let inner_w: Vec<[f64; 2]> = w.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [dw0[k], dw1[k]]).collect();
@@ -661,13 +662,13 @@ fn stiff_corrected_drag_is_stable_and_dissipative() {
         let (e0, mut slip0, mut slip) = (e, 0.0, 0.0);
         for k in 0..200 {
             let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
-            soil_motion_at_particles(s, w, &v, &ctx.kernel, &nb.ss, &nb.ws, &mut rs, &mut rw);
+            soil_motion_at_particles(s, w, &v, &ctx.kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
             // rms slip: water velocity relative to the soil motion at it
             slip = (wvx.iter().zip(&wvz).zip(&rw).map(|((x, z), r)| (x - r[0]).powi(2) + (z - r[1]).powi(2)).sum::<f64>() / w.pts.len() as f64).sqrt();
             if k == 0 {
                 slip0 = slip;
             }
-            drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Some((&rs, &rw)));
+            drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::Corrected { at_soil: &rs, at_water: &rw });
             for i in 0..s.pts.len() {
                 svx[i] += ds0[i];
                 svz[i] += ds1[i];

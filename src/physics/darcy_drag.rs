@@ -24,8 +24,13 @@
 //! (v_a − ŝ(x_a)) − (v_i − ŝ(x_i)), ŝ the soil velocity interpolated at each
 //! particle ([`soil_motion_at_particles`]): two particles up to 2h apart differ
 //! in velocity wherever a motion the phases share varies in space, and on the
-//! raw difference the stiff drag turned that into a viscosity of order K h²
-//! (`soil.drag_velocity`, measured in docs/spudcan.md).
+//! raw difference the stiff drag turned that into a viscosity of order K h².
+//! The soil term v_i − ŝ(x_i) in turn makes the stiff drag hold each soil
+//! particle to its neighbours' mean, a viscosity on the skeleton's non-affine
+//! motion (the clay spudcan ~30 % stronger and rate-dependent); the
+//! `water_slip` form, v_a − ŝ(x_a) alone, leaves it out (`soil.drag_velocity`,
+//! measured in docs/spudcan.md). Summed over a water particle's pairs, that
+//! form dissipates about C_a |v_a − ŝ(x_a)|² (C_ia ∝ A_i W_ia, the weights of ŝ).
 
 /// Impulse J [kg m/s] added to the soil particle of the pair (the water particle
 /// receives −J), for kick interval τ [s], pair coefficient C_ia [kg/s],
@@ -142,7 +147,7 @@ pub fn soil_motion_at_particles(
     kernel: &crate::kernel::Wendland2D,
     ss: &crate::neighbours::Neighbours,
     ws: &crate::neighbours::Neighbours,
-    at_soil: &mut [[f64; 2]],
+    at_soil: Option<&mut [[f64; 2]]>,
     at_water: &mut [[f64; 2]],
 ) {
     // Shepard mean of the real soil velocities in particle k's list `nbr`
@@ -159,15 +164,30 @@ pub fn soil_motion_at_particles(
             own
         }
     };
-    at_soil.par_iter_mut().enumerate().with_min_len(128).for_each(|(i, out)| {
-        let s = &soil.pts[i];
-        *out = interpolate(ss, i, s.x, s.z, [v.soil_vx[i], v.soil_vz[i]]);
-    });
+    if let Some(at_soil) = at_soil {
+        at_soil.par_iter_mut().enumerate().with_min_len(128).for_each(|(i, out)| {
+            let s = &soil.pts[i];
+            *out = interpolate(ss, i, s.x, s.z, [v.soil_vx[i], v.soil_vz[i]]);
+        });
+    }
     at_water.par_iter_mut().enumerate().with_min_len(128).for_each(|(a, out)| {
         let pa = &water.pts[a];
         let own = [v.water_vx[a], v.water_vz[a]];
         *out = if pa.k_drag > 0.0 { interpolate(ws, a, pa.x, pa.z, own) } else { own };
     });
+}
+
+/// The relative velocity the drag of a pair (i, a) acts on (`soil.drag_velocity`),
+/// with ŝ the soil velocity interpolated by [`soil_motion_at_particles`].
+#[derive(Clone, Copy)]
+pub enum Relative<'a> {
+    /// v_a − v_i.
+    Raw,
+    /// (v_a − ŝ(x_a)) − (v_i − ŝ(x_i)).
+    Corrected { at_soil: &'a [[f64; 2]], at_water: &'a [[f64; 2]] },
+    /// v_a − ŝ(x_a): the water particle's slip past the skeleton's smoothed
+    /// motion; a soil particle's own deviation from it takes no drag.
+    WaterSlip { at_water: &'a [[f64; 2]] },
 }
 
 /// Velocity changes of one semi-implicit drag update over τ, gathered pair by
@@ -185,16 +205,16 @@ pub fn drag_kick(
     water_dv: (&mut [f64], &mut [f64]),
     sw: &crate::neighbours::Neighbours,
     ws: &crate::neighbours::Neighbours,
-    soil_motion: Option<(&[[f64; 2]], &[[f64; 2]])>,
+    relative: Relative,
 ) {
-    // relative velocity of the pair: raw, or less the increment of the soil's
-    // smooth motion ŝ between the two (the same value from both sides)
-    let dv = |i: usize, a: usize| match soil_motion {
-        None => (v.water_vx[a] - v.soil_vx[i], v.water_vz[a] - v.soil_vz[i]),
-        Some((si, sa)) => (
+    // relative velocity of the pair (the same value from both sides)
+    let dv = |i: usize, a: usize| match relative {
+        Relative::Raw => (v.water_vx[a] - v.soil_vx[i], v.water_vz[a] - v.soil_vz[i]),
+        Relative::Corrected { at_soil: si, at_water: sa } => (
             (v.water_vx[a] - sa[a][0]) - (v.soil_vx[i] - si[i][0]),
             (v.water_vz[a] - sa[a][1]) - (v.soil_vz[i] - si[i][1]),
         ),
+        Relative::WaterSlip { at_water: sa } => (v.water_vx[a] - sa[a][0], v.water_vz[a] - sa[a][1]),
     };
     (soil_dv.0, soil_dv.1).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (dvx, dvz))| {
         let s = &soil.pts[i];

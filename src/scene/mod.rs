@@ -294,10 +294,15 @@ pub struct SoilSection {
     #[serde(default)]
     pub k0: Option<f64>,
     /// Which relative velocity the drag of a soil–water pair acts on:
-    /// `"corrected"` (default), v_a − v_i less the increment of the soil's
-    /// smoothed velocity between the two particles, or `"particle"`, the raw
-    /// v_a − v_i, which also resists a motion the phases share wherever it
-    /// varies within a kernel (a spurious viscosity of order n² ρ̃f g h² / k).
+    /// `"corrected"` (default), (v_a − ŝ(x_a)) − (v_i − ŝ(x_i)), ŝ the soil's
+    /// smoothed velocity; `"water_slip"`, the water particle's slip alone,
+    /// v_a − ŝ(x_a): the corrected form's soil term holds every soil particle
+    /// to its neighbours' mean motion under stiff drag, a viscosity on the
+    /// skeleton's non-affine motion (the clay spudcan ~30 % stronger and
+    /// rate-dependent with it; not yet the default: docs/spudcan.md); or
+    /// `"particle"`, the raw v_a − v_i, which also resists a motion the phases
+    /// share wherever it varies within a kernel (a spurious viscosity of order
+    /// n² ρ̃f g h² / k).
     #[serde(default)]
     pub drag_velocity: DragVelocity,
     /// Largest number of conjugate-gradient iterations that refine the
@@ -338,6 +343,7 @@ pub enum DragVelocity {
     #[default]
     Corrected,
     Particle,
+    WaterSlip,
 }
 
 fn default_drag_iterations() -> u32 {

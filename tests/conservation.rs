@@ -410,6 +410,48 @@ fn drag_impulses_conserve_momentum_axisymmetric() {
     drag(true, 2e-7);
 }
 
+/// (d″) The skeleton's non-affine motion under stiff drag (k = 2e-7 m/s): random
+/// soil velocities, every water particle moving with the soil's smoothed
+/// velocity at it. The `water_slip` form sees no relative motion and leaves
+/// every velocity as it is (exactly); the `corrected` form's soil term instead
+/// drags each soil particle towards its neighbours' mean: one update removes a
+/// fifth of the soil's deviation from its smoothed field (measured 9.20 → 7.28
+/// m/s, rms sum; asserted: at least a tenth), the locking measured in
+/// docs/spudcan.md.
+#[test]
+fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
+    let sim = randomised(Phases::Both, false, 2e-7, 53);
+    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(&sim, w, Some((s, sg)));
+    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let tau = 1e-3;
+    let nb = sim.neighbour_lists();
+    let ctx = sim.cfg.ctx();
+    let mut rng = Lcg(11);
+    let (svx, svz): (Vec<f64>, Vec<f64>) = (0..s.pts.len()).map(|_| (rng.sym(1.0), rng.sym(1.0))).unzip();
+    let (zx, zz) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+    let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
+    let v0 = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &zx, water_vz: &zz };
+    soil_motion_at_particles(s, w, &v0, &ctx.kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+    // the water moves with the soil's smoothed velocity at it (ŝ depends on soil velocities only)
+    let (wvx, wvz): (Vec<f64>, Vec<f64>) = rw.iter().map(|r| (r[0], r[1])).unzip();
+    let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
+    let deviation = |dx: &[f64], dz: &[f64]| -> f64 {
+        (0..s.pts.len()).map(|i| (svx[i] + dx[i] - rs[i][0]).powi(2) + (svz[i] + dz[i] - rs[i][1]).powi(2)).sum::<f64>().sqrt()
+    };
+    let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
+    let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+    drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::WaterSlip { at_water: &rw });
+    let moved = ds0.iter().chain(&ds1).chain(&dw0).chain(&dw1).fold(0.0f64, |m, d| m.max(d.abs()));
+    assert_eq!(moved, 0.0, "water_slip changed a velocity by {moved:e} m/s");
+    let before = deviation(&vec![0.0; s.pts.len()], &vec![0.0; s.pts.len()]);
+    drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::Corrected { at_soil: &rs, at_water: &rw });
+    let after = deviation(&ds0, &ds1);
+    eprintln!("soil deviation from its smoothed field: {before:.4e} → {after:.4e} m/s with the corrected form");
+    assert!(after < 0.9 * before, "the corrected form should damp the soil's deviation: {before:e} → {after:e}");
+}
+
 /// (d′) The conjugate-gradient refinement of the stiff drag (k = 2e-7 m/s,
 /// τ C/m ~ 1e4) on random velocities of both phases: it conserves momentum
 /// to round-off, reaches its velocity tolerance, and its result satisfies the

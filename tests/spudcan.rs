@@ -482,7 +482,8 @@ fn clay_load_control() -> &'static ClayLoadControl {
             everywhere: 2.37e-3 m/s, a fragile pass: a reordered sum had made it fail). The clay creeps under a held load: \
             its pore water slips off the skeleton near the spudcan (up to 0.15 m, rms 2.3 cm, in 6 s at rest against a \
             Darcy bound of 6e-5 m; clay_pore_water_moves_with_the_skeleton, docs/spudcan.md), so it drains there far faster \
-            than k = 2e-7 m/s allows"]
+            than k = 2e-7 m/s allows. Passes with soil.drag_velocity = \"water_slip\" (|v| ≤ 1.5e-3 m/s, 2026-12-18 fifth \
+            session), not yet the default (docs/spudcan.md)"]
 fn clay_load_control_settles() {
     let c = clay_load_control();
     let (_, vmax, f) = c.run.last_seconds(5.0);
@@ -500,7 +501,8 @@ fn clay_load_control_settles() {
             4.573 m, 0.82 m deeper). Not the speed (the 0.25 m/s curve: 143 against 146 kPa at d/D 0.3) but the clay's \
             relaxation at rest: slowed to rest at d = 3.75 m the force falls from 1.45e7 to 0.98e7 N in 10 s while the pore \
             water slips off the skeleton near the spudcan (up to 0.15 m in 6 s; Darcy 6e-5 m); the artificial viscosities \
-            (αΠ = 1.0 for both phases: 9.6e6 N) and δ-SPH (off: −22 %) are not it (docs/spudcan.md)"]
+            (αΠ = 1.0 for both phases: 9.6e6 N) and δ-SPH (off: −22 %) are not it (docs/spudcan.md). Passes with \
+            soil.drag_velocity = \"water_slip\": d = 3.779 m against 3.750 m (2026-12-18 fifth session), not yet the default"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let c = clay_load_control();
     let (d, _, _) = c.run.last_seconds(5.0);

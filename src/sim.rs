@@ -35,7 +35,7 @@ use crate::physics::walls::{MirrorParams, Walls};
 use crate::physics::water_rates::{density_gradient, water_continuity, water_forces, PairCache};
 use crate::scene::{Geometry, MotionSection, Scene, SceneError, ShapeSection};
 use crate::structures::body::SpudcanDims;
-use crate::structures::contact::contact_force;
+use crate::structures::contact::{contact_force, ContactStep, Normal};
 use crate::structures::{spudcan_profile, Body, Motion, Polygon};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -801,7 +801,7 @@ impl Simulation {
 
         let tau = if self.state.step == 0 { 0.5 * dt } else { 0.5 * (self.state.dt_prev_s + dt) };
         let t1 = Instant::now();
-        self.contact(dt_cfl, tau);
+        self.contact(ContactStep { dt_contact: dt_cfl, tau });
         self.timers.contact_s += t1.elapsed().as_secs_f64();
 
         let t = self.state.time_s;
@@ -880,7 +880,7 @@ impl Simulation {
     /// `ax`, `az` hold every other force's acceleration here: the stick force
     /// cancels its tangential part over the kick `tau` (relative to the body's
     /// current velocity; a body's own change of speed over the step is left out).
-    fn contact(&mut self, dt_c: f64, tau: f64) {
+    fn contact(&mut self, step: ContactStep) {
         let grid = &self.cfg.grid;
         let d_default = 0.5 * self.cfg.spacing_m;
         for b in &mut self.state.bodies {
@@ -899,6 +899,7 @@ impl Simulation {
             let vb = b.velocity_m_s;
             let damping = b.contact_damping;
             let stick = b.stick;
+            let normal_form = b.normal;
             #[allow(clippy::too_many_arguments)]
             let each = |d0: f64, idx: &CellIndex, x: &[f64], z: &[f64], vx: &[f64], vz: &[f64], m: &[f64], ax: &mut [f64], az: &mut [f64], friction: f64, acc: &mut ([f64; 2], f64, f64, usize)| {
                 for cz in c0z..=c1z {
@@ -912,8 +913,9 @@ impl Simulation {
                             if sd < 2.0 * d0 {
                                 acc.2 += m[i];
                             }
-                            if sd < d0 {
-                                let f = contact_force(m[i], sd, n, [vx[i] - vb[0], vz[i] - vb[1]], [ax[i], az[i]], d0, damping, friction, dt_c, tau, stick);
+                            // the predictor normal also catches a particle about to cross d0
+                            if sd < d0 || (normal_form == Normal::Predictor && sd < 2.0 * d0) {
+                                let f = contact_force(m[i], sd, n, [vx[i] - vb[0], vz[i] - vb[1]], [ax[i], az[i]], d0, damping, friction, step, normal_form, stick);
                                 if f != [0.0, 0.0] {
                                     ax[i] += f[0] / m[i];
                                     az[i] += f[1] / m[i];
@@ -1306,6 +1308,7 @@ fn build_bodies(scene: &Scene) -> Result<Vec<Body>, SceneError> {
             ghost_walls: b.ghost_walls,
             contact_damping: b.contact_damping,
             stick: b.stick,
+            normal: b.normal,
             projected_area_m2: projected,
             spudcan,
             force_soil_n: [0.0, 0.0],

@@ -471,6 +471,11 @@ pub struct BodySection {
     /// "predictor" (holds static friction; structures::contact).
     #[serde(default)]
     pub stick: crate::structures::contact::Stick,
+    /// Form of the normal contact force: "penalty" (default, the paper's
+    /// Eq. 44, nearly elastic) or "predictor" (lands the particle at d0 with
+    /// no restitution; structures::contact).
+    #[serde(default)]
+    pub normal: crate::structures::contact::Normal,
 }
 
 fn yes() -> bool {

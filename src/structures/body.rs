@@ -44,6 +44,8 @@ pub struct Body {
     pub contact_damping: f64,
     #[serde(default)]
     pub stick: super::contact::Stick,
+    #[serde(default)]
+    pub normal: super::contact::Normal,
     /// Projected area for stresses: width (plane strain, per metre) or π R² [m²].
     pub projected_area_m2: f64,
     pub spudcan: Option<SpudcanDims>,

@@ -18,6 +18,24 @@
 //!   base it gives squeezes bottom-wall soil particles into the wall
 //!   (docs/spudcan.md).
 //!
+//! Normal force, in one of two forms ([`Normal`], per body):
+//! - `penalty` (default): the paper's Eq. 44, F_n = (1 − ς)(2m/Δt²) pen, a
+//!   nearly elastic spring: a particle that meets the surface at v leaves at
+//!   about 0.9 v;
+//! - `predictor`: the kinematic non-penetration of Wang et al. 2013's
+//!   predictor-corrector. The particle's position is predicted a step of
+//!   the contact time scale Δt ahead from its velocity and its other forces;
+//!   if that lies within d0 (whether or not the particle is within d0 now),
+//!   the force makes it end the step exactly at d0: with the kick τ,
+//!   v_n + τ (a_n + F_n/m) = pen/Δt, so F_n = m ((pen/Δt − v_n)/τ − a_n),
+//!   positive exactly when the predicted penetration is. The approach
+//!   velocity is taken out in one step (no restitution) and a particle
+//!   resting at d0 stays in contact and carries exactly its load (a test at
+//!   the current position only would let it fall in every other step).
+//!   Δt is the CFL step, not a step shortened to land on an output time,
+//!   which would demand the whole penetration back within it (measured: with
+//!   the drift step there the drained sand scene went unstable at its 4 s output).
+//!
 //! The body receives the opposite force.
 //!
 //! Δt of the normal penalty is the contact time scale: the CFL step of the
@@ -37,9 +55,29 @@ pub enum Stick {
     Predictor,
 }
 
+/// The normal force's form (see the module notes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Normal {
+    /// F_n = (1 − ς)(2m/Δt²) pen (the paper's Eq. 44).
+    #[default]
+    Penalty,
+    /// F_n = m ((pen/Δt − v_n)/τ − a_n), ≥ 0 (lands the particle at d0).
+    Predictor,
+}
+
+/// The step a contact force is computed for: `dt_contact` is the contact
+/// time scale (the CFL step of the state), `tau` the coming kick [s].
+#[derive(Clone, Copy, Debug)]
+pub struct ContactStep {
+    pub dt_contact: f64,
+    pub tau: f64,
+}
+
 /// Contact force on a particle [N] (ring force in axisymmetric scenes), or
-/// [0, 0] when it is farther than d0. `a_rel` (the acceleration from every
-/// other force) and `tau` (the coming kick) enter the `predictor` stick only.
+/// [0, 0] when it is farther than d0 (`penalty`) or will not be within d0
+/// after the step (`predictor`). `a_rel` (the acceleration from every
+/// other force) enters the `predictor` forms only.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn contact_force(
@@ -51,16 +89,24 @@ pub fn contact_force(
     d0: f64,
     damping: f64,
     friction: f64,
-    dt_contact: f64,
-    tau: f64,
+    step: ContactStep,
+    normal_form: Normal,
     stick: Stick,
 ) -> [f64; 2] {
+    let ContactStep { dt_contact, tau } = step;
     let pen = d0 - signed_distance;
-    if pen <= 0.0 {
+    let k = 2.0 * mass / (dt_contact * dt_contact);
+    let fn_mag = match normal_form {
+        Normal::Penalty => (1.0 - damping) * k * pen,
+        Normal::Predictor => {
+            let vn = v_rel[0] * normal[0] + v_rel[1] * normal[1];
+            let an = a_rel[0] * normal[0] + a_rel[1] * normal[1];
+            mass * ((pen / dt_contact - vn) / tau - an)
+        }
+    };
+    if fn_mag <= 0.0 {
         return [0.0, 0.0];
     }
-    let k = 2.0 * mass / (dt_contact * dt_contact);
-    let fn_mag = (1.0 - damping) * k * pen;
     let tangential = |v: [f64; 2]| {
         let vn = v[0] * normal[0] + v[1] * normal[1];
         [v[0] - vn * normal[0], v[1] - vn * normal[1]]
@@ -93,28 +139,68 @@ mod tests {
         let n = [0.0, 1.0];
         // outside d0: nothing
         let (dt, tau) = (1e-3, 0.9e-3);
+        let st = ContactStep { dt_contact: dt, tau };
         const P: Stick = Stick::Predictor;
-        assert_eq!(contact_force(1.0, 0.06, n, [0.0, -1.0], [0.0; 2], 0.05, 0.05, 0.5, dt, tau, P), [0.0, 0.0]);
+        assert_eq!(contact_force(1.0, 0.06, n, [0.0, -1.0], [0.0; 2], 0.05, 0.05, 0.5, st, Normal::Penalty, P), [0.0, 0.0]);
         // penetration 0.01 m, no tangential motion
-        let f = contact_force(2.0, 0.04, n, [0.0, -0.1], [0.0, -9.81], 0.05, 0.05, 0.5, dt, tau, P);
+        let f = contact_force(2.0, 0.04, n, [0.0, -0.1], [0.0, -9.81], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
         assert!((f[1] - 0.95 * 2.0 * 2.0 / 1e-6 * 0.01).abs() < 1e-6 && f[0] == 0.0);
         // sliding fast: tangential force capped at ξ|F_n| and opposes the slip
-        let f = contact_force(2.0, 0.04, n, [30.0, 0.0], [0.0; 2], 0.05, 0.05, 0.5, dt, tau, P);
+        let f = contact_force(2.0, 0.04, n, [30.0, 0.0], [0.0; 2], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
         assert!((f[0] + 0.5 * f[1]).abs() < 1e-6 * f[1]);
         // slow slip under a steady tangential push below the cap: the stick
         // force stops the slip within the kick and holds the push (static
         // friction), v_τ + τ (a_τ + F_τ/m) = 0
         let (v, a) = (1e-5, 3.0);
-        let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, -9.81], 0.05, 0.05, 0.5, dt, tau, P);
+        let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, -9.81], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
         assert!((v + tau * (a + f[0] / 2.0)).abs() < 1e-15);
         // at rest under that push: the stick force is the push, −m a_τ
-        let f = contact_force(2.0, 0.04, n, [0.0, 0.0], [a, 0.0], 0.05, 0.05, 0.5, dt, tau, P);
+        let f = contact_force(2.0, 0.04, n, [0.0, 0.0], [a, 0.0], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
         assert!((f[0] + 2.0 * a).abs() < 1e-12);
         // the velocity form: a damper on the slip, −2m v/Δt, blind to the push
-        let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, 0.0], 0.05, 0.05, 0.5, dt, tau, Stick::Velocity);
+        let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, 0.0], 0.05, 0.05, 0.5, st, Normal::Penalty, Stick::Velocity);
         assert!((f[0] + 2.0 * 2.0 * v / dt).abs() < 1e-12);
         // frictionless (water): purely normal
-        let f = contact_force(2.0, 0.04, n, [3.0, 0.0], [1.0, 0.0], 0.05, 0.05, 0.0, dt, tau, P);
+        let f = contact_force(2.0, 0.04, n, [3.0, 0.0], [1.0, 0.0], 0.05, 0.05, 0.0, st, Normal::Penalty, P);
         assert_eq!(f[0], 0.0);
+    }
+
+    #[test]
+    fn predictor_normal_lands_the_particle_at_the_contact_distance() {
+        let n = [0.6, 0.8];
+        let (m, d0, sd) = (3.0, 0.05, 0.03);
+        let st = ContactStep { dt_contact: 1e-3, tau: 0.8e-3 };
+        let form = Normal::Predictor;
+        // approaching at 2 m/s under a push into the surface: after the kick
+        // and the drift the particle stands exactly at d0, whatever it brought
+        for (v, a) in [([-1.2, -1.6], [-3.0, -4.0]), ([0.3, -0.9], [5.0, -20.0]), ([0.0, 0.0], [0.0, -9.81])] {
+            let f = contact_force(m, sd, n, v, a, d0, 0.05, 0.0, st, form, Stick::Velocity);
+            let vn = |u: [f64; 2]| u[0] * n[0] + u[1] * n[1];
+            let vn_after = vn(v) + st.tau * (vn(a) + vn(f) / m);
+            let sd_after = sd + vn_after * st.dt_contact;
+            assert!((sd_after - d0).abs() < 1e-15, "ends at {sd_after} m, not d0 = {d0} m");
+            // frictionless: purely normal
+            assert!((f[0] * n[1] - f[1] * n[0]).abs() < 1e-12 * vn(f).abs());
+        }
+        // leaving faster than pen/Δt (50 against 20 m/s): the contact never pulls
+        let f = contact_force(m, sd, n, [30.0, 40.0], [0.0; 2], d0, 0.05, 0.0, st, form, Stick::Velocity);
+        assert_eq!(f, [0.0, 0.0]);
+        // outside d0 and staying outside over the step: nothing
+        let f = contact_force(m, 0.06, n, [-3.0, -4.0], [0.0; 2], d0, 0.05, 0.0, st, form, Stick::Velocity);
+        assert_eq!(f, [0.0, 0.0]);
+        // outside d0 but crossing it within the step (20 m/s covers 0.02 m
+        // in 1 ms): caught, and landed at d0 like the rest
+        let (v, a) = ([-12.0, -16.0], [0.0, -9.81]);
+        let f = contact_force(m, 0.06, n, v, a, d0, 0.05, 0.0, st, form, Stick::Velocity);
+        let vn_after = -20.0 + st.tau * (-9.81 * 0.8 + (f[0] * n[0] + f[1] * n[1]) / m);
+        assert!((0.06 + vn_after * st.dt_contact - d0).abs() < 1e-15);
+        // resting exactly at d0 under its weight: stays in contact, carries it
+        let f = contact_force(m, d0, n, [0.0; 2], a, d0, 0.05, 0.0, st, form, Stick::Velocity);
+        assert!(((f[0] * n[0] + f[1] * n[1]) - m * 9.81 * 0.8).abs() < 1e-12);
+        // the Coulomb cap scales with this normal force
+        let f = contact_force(m, sd, n, [10.0, -7.5], [0.0; 2], d0, 0.05, 0.5, st, form, Stick::Velocity);
+        let fnm = f[0] * n[0] + f[1] * n[1];
+        let ftm = (f[0] * n[1] - f[1] * n[0]).abs();
+        assert!(fnm > 0.0 && (ftm - 0.5 * fnm).abs() < 1e-9 * fnm);
     }
 }

@@ -30,8 +30,9 @@
 //! (reports Δt and the share of wall time spent in the semi-implicit drag),
 //! and the pore water moving with the skeleton (only Darcy seepage).
 //! Clay load control: a constant load (the 0.5 m/s curve's force at d/D 0.3)
-//! settles within 60 s and where the curve reaches it (both ignored: the clay
-//! creeps under the held load and ends deeper, by the amounts in the reasons).
+//! settles within 60 s (passes with the scene's predictor normal contact)
+//! and where the curve reaches it (ignored: the clay relaxes under the held
+//! load and the spudcan ends deeper, by the amount in the reason).
 
 mod common;
 
@@ -191,7 +192,9 @@ fn bin_mean(curve: &[(f64, f64, f64)], lo: f64, hi: f64) -> (f64, usize) {
 /// the fourth bin rises over the third by 0.2 % only). Before, with the
 /// normalisation everywhere: 396 / 574 / 756 / 925 / 945 / 996 kPa. Before, without the pore
 /// pressure on the buried faces: 390 / 564 / 751 / 914 / 904 / 954 kPa, one
-/// bin 1.1 % below the one before it (the test was ignored).
+/// bin 1.1 % below the one before it (the test was ignored). With the
+/// scene's predictor normal contact (2026-12-18, sixth session): 402 / 579 /
+/// 771 / 941 / 947 / 1015 kPa (the fifth bin over the fourth by 0.6 %).
 fn sand_resistance_rises_with_depth() {
     let run = sand_velocity_run();
     let bins: Vec<(f64, f64, usize)> = (0..6)
@@ -215,7 +218,9 @@ fn sand_resistance_rises_with_depth() {
 /// Measured: 1.011 MPa in [0.523, 1.024] MPa (Δd = 0.5 m, 2026-12-18, the
 /// lattice normalisation ramped off at free surfaces; 0.996 MPa with it
 /// everywhere; 0.954 MPa before the buried faces' hydrostatic pore pressure;
-/// 1.077 MPa, above the band, with the `predictor` stick). The scene's sand is
+/// 1.077 MPa, above the band, with the `predictor` stick; with the scene's
+/// predictor normal contact, sixth session: 1.015 MPa in [0.525, 1.028]).
+/// The scene's sand is
 /// nearly undrained at 0.2 m/s (V = v D / cv = 83) and dilatant, so it sits
 /// near the drained band's top (docs/spudcan.md); with
 /// the hydrostatic δ-SPH form, whose pore drainage (k ≈ 2.7e-3 m/s at this Δd)
@@ -304,9 +309,10 @@ fn sand_no_particle_enters_the_spudcan_and_mass_is_conserved() {
 /// (docs/spudcan.md, sand). (All measured with the raw pair drag, before
 /// `soil.drag_velocity = "corrected"`; clay load control, below, settles.)
 #[test]
-#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.5945e7 N (the velocity curve reaches it at \
-            d = 1.200 m): not settled after 11.1 s, d = 1.462 m, |v| up to 0.179 m/s over the last second (tol: |v| < 0.002 m/s, \
-            |Δd| ≤ 0.25 m; measured 2026-12-18 with the lattice normalisation ramped off at free surfaces; with it everywhere \
+#[ignore = "misses target: drained sand (k = 1e-2 m/s), constant load 1.5827e7 N (the velocity curve reaches it at \
+            d = 1.200 m): not settled after 11.1 s, d = 1.450 m, |v| up to 0.169 m/s over the last second (tol: |v| < 0.002 m/s, \
+            |Δd| ≤ 0.25 m; measured 2026-12-18 sixth session with the scene's predictor normal contact; with the penalty \
+            normal 1.5945e7 N, 1.462 m, 0.179 m/s; with the lattice normalisation everywhere \
             1.5887e7 N, 1.454 m, 0.177 m/s; before the buried faces' pore pressure: 1.508e7 N, 1.48 m, 0.19 m/s; raw pair drag: \
             1.40 m, 0.09–0.14 m/s): the resistance is rate dependent; \
             undrained (k = 1e-7) it crept too (raw pair drag); with the predictor stick (by hand, 2026-12-18): load 1.4021e7 N at \
@@ -336,6 +342,9 @@ fn sand_load_control_settles_on_the_velocity_curve() {
 /// at rest at 1.172 m (4.8e-8 m/s). With the default `velocity` stick the
 /// same test fails: 1.495 m against the curve's 1.200 m, creeping at
 /// 1.7e-2 m/s (the slip damper cannot hold the sand under the spudcan).
+/// With the scene's predictor normal contact (sixth session): load
+/// 1.5567e7 N, the curve reaches it at 1.123 m, at 1.194 m over the last 2 s
+/// (mean 7.6e-4 m/s).
 #[test]
 fn dry_sand_load_control_settles_on_the_velocity_curve() {
     let (load, d_curve, lc) = sand_load_control(dry_sand_velocity_run(), dry_sand_scene(), 8.0);
@@ -475,15 +484,13 @@ fn clay_load_control() -> &'static ClayLoadControl {
 /// in the body force): 2.37e-3 m/s over the last 5 s, 1.8004e7 N against the
 /// load 1.8020e7 N (before that force: 1.66e-3 m/s, 1.1334e7 against
 /// 1.1345e7 N); with the paper's αΠ = 0.01 the spudcan still crept at
-/// 7.1e-3 m/s (undamped water oscillation).
+/// 7.1e-3 m/s (undamped water oscillation). With the scene's predictor
+/// normal contact (2026-12-18, sixth session): 3.49e-3 m/s, largest sampled
+/// |v| 2.89e-2 m/s, 1.7886e7 N against the load 1.7909e7 N; with the penalty
+/// normal the test failed (6.98e-3 m/s at d = 5.391 m: the clay creeps under
+/// a held load, its pore water slipping off the skeleton near the spudcan,
+/// clay_pore_water_moves_with_the_skeleton, docs/spudcan.md).
 #[test]
-#[ignore = "misses target: 6.98e-3 m/s over the last 5 s of 60 s (tol 5e-3 m/s; d = 5.391 m, resistance 1.8467e7 on the \
-            load 1.8515e7 N), measured 2026-12-18 with the lattice normalisation ramped off at free surfaces (with it \
-            everywhere: 2.37e-3 m/s, a fragile pass: a reordered sum had made it fail). The clay creeps under a held load: \
-            its pore water slips off the skeleton near the spudcan (up to 0.15 m, rms 2.3 cm, in 6 s at rest against a \
-            Darcy bound of 6e-5 m; clay_pore_water_moves_with_the_skeleton, docs/spudcan.md), so it drains there far faster \
-            than k = 2e-7 m/s allows. Passes with soil.drag_velocity = \"water_slip\" (|v| ≤ 1.5e-3 m/s, 2026-12-18 fifth \
-            session), not yet the default (docs/spudcan.md)"]
 fn clay_load_control_settles() {
     let c = clay_load_control();
     let (_, vmax, f) = c.run.last_seconds(5.0);
@@ -495,14 +502,15 @@ fn clay_load_control_settles() {
 
 /// …and where the velocity-controlled curve reaches that load, within Δd/2.
 #[test]
-#[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.8515e7 N; the curve reaches it \
-            at d = 3.750 m) is at d = 5.391 m, d/D 0.431, 1.64 m deeper, after 60 s, still creeping at 7.0e-3 m/s (tol \
-            Δd/2 = 0.25 m; measured 2026-12-18 with the lattice normalisation ramped off at free surfaces; with it everywhere \
-            4.573 m, 0.82 m deeper). Not the speed (the 0.25 m/s curve: 143 against 146 kPa at d/D 0.3) but the clay's \
-            relaxation at rest: slowed to rest at d = 3.75 m the force falls from 1.45e7 to 0.98e7 N in 10 s while the pore \
-            water slips off the skeleton near the spudcan (up to 0.15 m in 6 s; Darcy 6e-5 m); the artificial viscosities \
-            (αΠ = 1.0 for both phases: 9.6e6 N) and δ-SPH (off: −22 %) are not it (docs/spudcan.md). Passes with \
-            soil.drag_velocity = \"water_slip\": d = 3.779 m against 3.750 m (2026-12-18 fifth session), not yet the default"]
+#[ignore = "misses target: clay (Δd = 0.5 m) under the 0.5 m/s curve's force at d/D 0.3 (1.7909e7 N; the curve reaches it \
+            at d = 3.750 m) is at d = 4.719 m, d/D 0.378, 0.97 m deeper, after 60 s, moving at 3.5e-3 m/s over the last 5 s \
+            (tol Δd/2 = 0.25 m; measured 2026-12-18 sixth session with the scene's predictor normal contact; with the \
+            penalty normal 5.391 m, still creeping at 7.0e-3 m/s). Not the speed (the 0.25 m/s curve: 143 against 146 kPa \
+            at d/D 0.3) but the clay's relaxation at rest: slowed to rest at d = 3.75 m the force falls from 1.45e7 to \
+            0.98e7 N in 10 s while the pore water slips off the skeleton near the spudcan (up to 0.15 m in 6 s; Darcy \
+            6e-5 m); the artificial viscosities (αΠ = 1.0 for both phases: 9.6e6 N) and δ-SPH (off: −22 %) are not it \
+            (docs/spudcan.md). With soil.drag_velocity = \"water_slip\": 4.103 m with the predictor normal, 3.779 m (a \
+            pass) with the penalty one, whose bounce then fails clay_stable_at_the_cfl_step"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let c = clay_load_control();
     let (d, _, _) = c.run.last_seconds(5.0);

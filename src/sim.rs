@@ -24,7 +24,7 @@ use crate::grid::{CellGrid, CellIndex};
 use crate::neighbours::Neighbours;
 use crate::kernel::Wendland2D;
 use crate::particles::{Soil, Water};
-use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, volume_coefficient, DragRefine, DragVelocities, Relative};
+use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, volume_coefficient, DragRefine, DragVelocities, Relative};
 use crate::physics::drucker_prager::{moduli, DruckerPrager};
 use crate::physics::eos::Tait;
 use crate::physics::gradient_correction;
@@ -155,6 +155,8 @@ struct Work {
     drag: DragRefine,
     /// The soil's smoothed velocity at each soil and water particle (corrected drag).
     soil_motion: (Vec<[f64; 2]>, Vec<[f64; 2]>),
+    /// The water's smoothed velocity at each water particle (smoothed drag).
+    water_motion: Vec<[f64; 2]>,
     /// Renormalised density gradients (linear δ-SPH).
     rho_grad: Vec<[f64; 2]>,
     /// dρ/dt of the water (the continuity sweep's accumulator).
@@ -396,7 +398,7 @@ impl Simulation {
             + self.work.wscratch.capacity() * std::mem::size_of::<WaterPoint>()
             + self.work.sscratch.capacity() * std::mem::size_of::<SoilPoint>()
             + self.work.dv.iter().map(|v| v.capacity() * 8).sum::<usize>()
-            + (self.work.rho_grad.capacity() + self.work.soil_motion.0.capacity() + self.work.soil_motion.1.capacity()) * 16
+            + (self.work.rho_grad.capacity() + self.work.soil_motion.0.capacity() + self.work.soil_motion.1.capacity() + self.work.water_motion.capacity()) * 16
             + self.work.rho_rate.capacity() * 16
             + self.work.corr.capacity() * 24
             + self.work.pair_cache.slots.capacity() * 8;
@@ -1028,6 +1030,14 @@ impl Simulation {
                     at_w.resize(w.len(), [0.0; 2]);
                     soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, None, at_w);
                     Relative::WaterSlip { at_water: &at_w[..] }
+                }
+                DragVelocity::Smoothed => {
+                    at_w.resize(w.len(), [0.0; 2]);
+                    soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, None, at_w);
+                    let ww_at_w = &mut self.work.water_motion;
+                    ww_at_w.resize(w.len(), [0.0; 2]);
+                    water_motion_at_particles(wp, &v, &ctx.kernel, &nb.ww, ww_at_w);
+                    Relative::Smoothed { at_water: &at_w[..], water_at_water: &ww_at_w[..] }
                 }
             };
             drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, relative);

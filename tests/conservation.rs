@@ -28,7 +28,7 @@
 mod common;
 
 use common::Lcg;
-use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, DragRefine, DragVelocities, Relative};
+use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragRefine, DragVelocities, Relative};
 use mudline::physics::points::{PointSet, SoilPoint, WaterPoint};
 use mudline::physics::soil_rates::soil_forces;
 use mudline::physics::water_rates::water_forces;
@@ -343,9 +343,10 @@ fn all_pair_forces_in_mixture_conserve_z_momentum_axisymmetric() {
 /// too, the pair weight w̄ being symmetric). Run with a sand-like k = 1e-4 m/s
 /// and with the clay's k = 2e-7 m/s, where τ C/m ~ 1e4 (far past the explicit
 /// limit), with random velocities of both phases; for both relative
-/// velocities the drag can act on (raw pair, corrected, water slip).
+/// velocities the drag can act on (raw pair, corrected, water slip, smoothed).
 fn drag(axisymmetric: bool, permeability: f64) {
-    for form in [mudline::scene::DragVelocity::Particle, mudline::scene::DragVelocity::Corrected, mudline::scene::DragVelocity::WaterSlip] {
+    use mudline::scene::DragVelocity as D;
+    for form in [D::Particle, D::Corrected, D::WaterSlip, D::Smoothed] {
         drag_form(axisymmetric, permeability, form);
     }
 }
@@ -370,10 +371,13 @@ fn drag_form(axisymmetric: bool, permeability: f64, form: mudline::scene::DragVe
     let nb = sim.neighbour_lists();
     let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
     soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+    let mut ww = vec![[0.0; 2]; w.pts.len()];
+    water_motion_at_particles(w, &v, &sim.cfg.ctx().kernel, &nb.ww, &mut ww);
     let rel = match form {
         mudline::scene::DragVelocity::Particle => Relative::Raw,
         mudline::scene::DragVelocity::Corrected => Relative::Corrected { at_soil: &rs[..], at_water: &rw[..] },
         mudline::scene::DragVelocity::WaterSlip => Relative::WaterSlip { at_water: &rw[..] },
+        mudline::scene::DragVelocity::Smoothed => Relative::Smoothed { at_water: &rw[..], water_at_water: &ww[..] },
     };
     drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
     let (mut px, mut pz, mut abs) = (0.0, 0.0, 0.0);
@@ -450,6 +454,82 @@ fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
     let after = deviation(&ds0, &ds1);
     eprintln!("soil deviation from its smoothed field: {before:.4e} → {after:.4e} m/s with the corrected form");
     assert!(after < 0.9 * before, "the corrected form should damp the soil's deviation: {before:e} → {after:e}");
+}
+
+/// (d‴) The `smoothed` form under stiff drag (k = 2e-7 m/s) sees a water
+/// particle's own deviation only through the water's smoothed velocity:
+/// everything at rest but one water particle a inside the soil, moving at ε.
+/// `water_slip` drags a on the whole ε; `smoothed` on ŵ(x_a) = s_a ε, s_a =
+/// A_a W(0) / Σ_b A_b W_ab its Shepard self-share, so a's velocity change is
+/// exactly s_a times `water_slip`'s (round-off), and the momentum of the
+/// update is zero. A uniform relative velocity (all water at U, soil at
+/// rest) is dragged the same by both forms: that is Darcy's flux.
+#[test]
+fn smoothed_drag_sees_a_water_particles_own_slip_only_through_the_water_mean() {
+    let sim = randomised(Phases::Both, false, 2e-7, 53);
+    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(&sim, w, Some((s, sg)));
+    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let (tau, nb, ctx) = (1e-3, sim.neighbour_lists(), sim.cfg.ctx());
+    let kernel = ctx.kernel;
+    // a water particle with drag, the one nearest the soil's centroid
+    let (cx, cz) = (s.pts.iter().map(|p| p.x).sum::<f64>() / s.pts.len() as f64, s.pts.iter().map(|p| p.z).sum::<f64>() / s.pts.len() as f64);
+    let a = (0..w.pts.len())
+        .filter(|&b| w.pts[b].k_drag > 0.0)
+        .min_by(|&b, &c| {
+            let d = |k: usize| (w.pts[k].x - cx).hypot(w.pts[k].z - cz);
+            d(b).total_cmp(&d(c))
+        })
+        .unwrap();
+    let run = |wvx: &[f64], wvz: &[f64], smoothed: bool| {
+        let zs = vec![0.0; s.pts.len()];
+        let v = DragVelocities { soil_vx: &zs, soil_vz: &zs, water_vx: wvx, water_vz: wvz };
+        let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
+        soil_motion_at_particles(s, w, &v, &kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+        let mut ww = vec![[0.0; 2]; w.pts.len()];
+        water_motion_at_particles(w, &v, &kernel, &nb.ww, &mut ww);
+        let rel = if smoothed { Relative::Smoothed { at_water: &rw[..], water_at_water: &ww[..] } } else { Relative::WaterSlip { at_water: &rw[..] } };
+        let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
+        let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
+        (ds0, ds1, dw0, dw1)
+    };
+    let (eps_x, eps_z) = (0.3, -0.2);
+    let (mut wvx, mut wvz) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
+    wvx[a] = eps_x;
+    wvz[a] = eps_z;
+    let (_, _, slip_x, slip_z) = run(&wvx, &wvz, false);
+    let (ds0, ds1, sm_x, sm_z) = run(&wvx, &wvz, true);
+    let pa = &w.pts[a];
+    let (mut own, mut sum, mut listed) = (0.0, 0.0, false);
+    nb.ww.each_real(a, &w.pts, pa.x, pa.z, kernel.support_sq, |j, q, _, _, r2| {
+        listed |= j == a;
+        sum += q.area * kernel.w(r2.sqrt());
+        if j == a {
+            own = q.area * kernel.w(r2.sqrt());
+        }
+    });
+    if !listed {
+        own = pa.area * kernel.w(0.0);
+        sum += own;
+    }
+    let share = own / sum;
+    eprintln!("water particle {a}: self-share {share:.4}; Δv_a water_slip ({:.4e}, {:.4e}), smoothed ({:.4e}, {:.4e}) m/s", slip_x[a], slip_z[a], sm_x[a], sm_z[a]);
+    assert!(share > 0.0 && share < 0.5 && slip_x[a] != 0.0, "degenerate setup: share {share}, Δv {}", slip_x[a]);
+    for (sm, sl) in [(sm_x[a], slip_x[a]), (sm_z[a], slip_z[a])] {
+        assert!((sm - share * sl).abs() <= 1e-12 * sl.abs(), "smoothed Δv_a {sm:e} is not {share} × water_slip's {sl:e}");
+    }
+    let p: f64 = s.pts.iter().enumerate().map(|(k, q)| q.m * ds0[k]).sum::<f64>() + w.pts.iter().enumerate().map(|(k, q)| q.m * sm_x[k]).sum::<f64>();
+    let pz: f64 = s.pts.iter().enumerate().map(|(k, q)| q.m * ds1[k]).sum::<f64>() + w.pts.iter().enumerate().map(|(k, q)| q.m * sm_z[k]).sum::<f64>();
+    let scale: f64 = w.pts.iter().enumerate().map(|(k, q)| (q.m * sm_x[k]).abs() + (q.m * sm_z[k]).abs()).sum();
+    assert!(p.abs() < TOL * scale && pz.abs() < TOL * scale, "momentum of the smoothed update ({p:e}, {pz:e}) against {scale:e}");
+    // a uniform relative velocity: both forms alike
+    let (ux, uz) = (vec![0.3; w.pts.len()], vec![-0.2; w.pts.len()]);
+    let (_, _, slip_x, _) = run(&ux, &uz, false);
+    let (_, _, sm_x, _) = run(&ux, &uz, true);
+    let worst = (0..w.pts.len()).map(|k| (sm_x[k] - slip_x[k]).abs() / slip_x[k].abs().max(1e-300)).filter(|r| r.is_finite()).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "uniform relative velocity: the forms differ by {worst:e} (relative)");
 }
 
 /// (d′) The conjugate-gradient refinement of the stiff drag (k = 2e-7 m/s,

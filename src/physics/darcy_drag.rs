@@ -30,7 +30,12 @@
 //! motion (the clay spudcan ~30 % stronger and rate-dependent); the
 //! `water_slip` form, v_a − ŝ(x_a) alone, leaves it out (`soil.drag_velocity`,
 //! measured in docs/spudcan.md). Summed over a water particle's pairs, that
-//! form dissipates about C_a |v_a − ŝ(x_a)|² (C_ia ∝ A_i W_ia, the weights of ŝ).
+//! form dissipates about C_a |v_a − ŝ(x_a)|² (C_ia ∝ A_i W_ia, the weights of ŝ):
+//! every particle-scale rearrangement of the pore water relative to the
+//! skeleton's smoothed motion, which large deformation needs, is dragged. The
+//! `smoothed` form acts on ŵ(x_a) − ŝ(x_a), ŵ the water's own smoothed
+//! velocity: the relative velocity of Darcy's law, a field quantity, and
+//! neither phase's particle-scale deviation from it.
 
 /// Impulse J [kg m/s] added to the soil particle of the pair (the water particle
 /// receives −J), for kick interval τ [s], pair coefficient C_ia [kg/s],
@@ -188,6 +193,41 @@ pub enum Relative<'a> {
     /// v_a − ŝ(x_a): the water particle's slip past the skeleton's smoothed
     /// motion; a soil particle's own deviation from it takes no drag.
     WaterSlip { at_water: &'a [[f64; 2]] },
+    /// ŵ(x_a) − ŝ(x_a): the two phases' smoothed motions at the water
+    /// particle ([`water_motion_at_particles`]), the relative velocity of
+    /// Darcy's law; neither phase's particle-scale deviation takes drag.
+    Smoothed { at_water: &'a [[f64; 2]], water_at_water: &'a [[f64; 2]] },
+}
+
+/// The water velocity interpolated (Shepard over the real water, the
+/// particle itself included) at every water particle that takes drag, ŵ(x_a);
+/// a particle without drag keeps its own velocity.
+pub fn water_motion_at_particles(
+    water: &PointSet<WaterPoint>,
+    v: &DragVelocities,
+    kernel: &crate::kernel::Wendland2D,
+    ww: &crate::neighbours::Neighbours,
+    out: &mut [[f64; 2]],
+) {
+    out.par_iter_mut().enumerate().with_min_len(128).for_each(|(a, o)| {
+        let pa = &water.pts[a];
+        let own = [v.water_vx[a], v.water_vz[a]];
+        if pa.k_drag <= 0.0 {
+            *o = own;
+            return;
+        }
+        let (mut sw, mut sx, mut sz, mut own_listed) = (0.0, 0.0, 0.0, false);
+        ww.each_real(a, &water.pts, pa.x, pa.z, kernel.support_sq, |j, q, _, _, r2| {
+            own_listed |= j == a;
+            let w = q.area * kernel.w(r2.sqrt());
+            (sw, sx, sz) = (sw + w, sx + w * v.water_vx[j], sz + w * v.water_vz[j]);
+        });
+        if !own_listed {
+            let w = pa.area * kernel.w(0.0);
+            (sw, sx, sz) = (sw + w, sx + w * own[0], sz + w * own[1]);
+        }
+        *o = [sx / sw, sz / sw];
+    });
 }
 
 /// Velocity changes of one semi-implicit drag update over τ, gathered pair by
@@ -215,6 +255,7 @@ pub fn drag_kick(
             (v.water_vz[a] - sa[a][1]) - (v.soil_vz[i] - si[i][1]),
         ),
         Relative::WaterSlip { at_water: sa } => (v.water_vx[a] - sa[a][0], v.water_vz[a] - sa[a][1]),
+        Relative::Smoothed { at_water: sa, water_at_water: wa } => (wa[a][0] - sa[a][0], wa[a][1] - sa[a][1]),
     };
     (soil_dv.0, soil_dv.1).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (dvx, dvz))| {
         let s = &soil.pts[i];

@@ -299,7 +299,10 @@ pub struct SoilSection {
     /// v_a − ŝ(x_a): the corrected form's soil term holds every soil particle
     /// to its neighbours' mean motion under stiff drag, a viscosity on the
     /// skeleton's non-affine motion (the clay spudcan ~30 % stronger and
-    /// rate-dependent with it; not yet the default: docs/spudcan.md); or
+    /// rate-dependent with it; not yet the default: docs/spudcan.md);
+    /// `"smoothed"`, ŵ(x_a) − ŝ(x_a), both phases' smoothed motion at the
+    /// water particle (Darcy's flux, not either phase's particle-scale
+    /// rearrangement; docs/spudcan.md); or
     /// `"particle"`, the raw v_a − v_i, which also resists a motion the phases
     /// share wherever it varies within a kernel (a spurious viscosity of order
     /// n² ρ̃f g h² / k).
@@ -344,6 +347,7 @@ pub enum DragVelocity {
     Corrected,
     Particle,
     WaterSlip,
+    Smoothed,
 }
 
 fn default_drag_iterations() -> u32 {

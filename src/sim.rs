@@ -1026,18 +1026,17 @@ impl Simulation {
                     soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, Some(&mut at_s[..]), at_w);
                     Relative::Corrected { at_soil: &at_s[..], at_water: &at_w[..] }
                 }
-                DragVelocity::WaterSlip => {
+                form @ (DragVelocity::WaterSlip | DragVelocity::Smoothed) => {
                     at_w.resize(w.len(), [0.0; 2]);
                     soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, None, at_w);
-                    Relative::WaterSlip { at_water: &at_w[..] }
-                }
-                DragVelocity::Smoothed => {
-                    at_w.resize(w.len(), [0.0; 2]);
-                    soil_motion_at_particles(sp, wp, &v, &ctx.kernel, &nb.ss, &nb.ws, None, at_w);
-                    let ww_at_w = &mut self.work.water_motion;
-                    ww_at_w.resize(w.len(), [0.0; 2]);
-                    water_motion_at_particles(wp, &v, &ctx.kernel, &nb.ww, ww_at_w);
-                    Relative::Smoothed { at_water: &at_w[..], water_at_water: &ww_at_w[..] }
+                    if form == DragVelocity::Smoothed {
+                        let ww_at_w = &mut self.work.water_motion;
+                        ww_at_w.resize(w.len(), [0.0; 2]);
+                        water_motion_at_particles(wp, &v, &ctx.kernel, &nb.ww, ww_at_w);
+                        Relative::Smoothed { at_water: &at_w[..], water_at_water: &ww_at_w[..] }
+                    } else {
+                        Relative::WaterSlip { at_water: &at_w[..] }
+                    }
                 }
             };
             drag_kick(&ctx, tau, sp, wp, &s.drag_total, &w.drag_total, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, relative);

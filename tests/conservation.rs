@@ -510,10 +510,8 @@ fn smoothed_drag_sees_a_water_particles_own_slip_only_through_the_water_mean() {
             own = q.area * kernel.w(r2.sqrt());
         }
     });
-    if !listed {
-        own = pa.area * kernel.w(0.0);
-        sum += own;
-    }
+    // the solver's ŵ counts the particle itself because a list within one set holds it
+    assert!(listed, "water particle {a} is not in its own neighbour list");
     let share = own / sum;
     eprintln!("water particle {a}: self-share {share:.4}; Δv_a water_slip ({:.4e}, {:.4e}), smoothed ({:.4e}, {:.4e}) m/s", slip_x[a], slip_z[a], sm_x[a], sm_z[a]);
     assert!(share > 0.0 && share < 0.5 && slip_x[a] != 0.0, "degenerate setup: share {share}, Δv {}", slip_x[a]);

@@ -155,19 +155,9 @@ pub fn soil_motion_at_particles(
     at_soil: Option<&mut [[f64; 2]]>,
     at_water: &mut [[f64; 2]],
 ) {
-    // Shepard mean of the real soil velocities in particle k's list `nbr`
-    // (its own velocity if the list holds no soil)
+    // the soil's Shepard mean in particle k's list `nbr` (its own velocity if the list holds no soil)
     let interpolate = |nbr: &crate::neighbours::Neighbours, k: usize, x: f64, z: f64, own: [f64; 2]| {
-        let (mut sw, mut sx, mut sz) = (0.0, 0.0, 0.0);
-        nbr.each_real(k, &soil.pts, x, z, kernel.support_sq, |j, q, _, _, r2| {
-            let w = q.area * kernel.w(r2.sqrt());
-            (sw, sx, sz) = (sw + w, sx + w * v.soil_vx[j], sz + w * v.soil_vz[j]);
-        });
-        if sw > 0.0 {
-            [sx / sw, sz / sw]
-        } else {
-            own
-        }
+        shepard_velocity(nbr, k, &soil.pts, |q| q.area, v.soil_vx, v.soil_vz, x, z, kernel).unwrap_or(own)
     };
     if let Some(at_soil) = at_soil {
         at_soil.par_iter_mut().enumerate().with_min_len(128).for_each(|(i, out)| {
@@ -199,9 +189,33 @@ pub enum Relative<'a> {
     Smoothed { at_water: &'a [[f64; 2]], water_at_water: &'a [[f64; 2]] },
 }
 
+/// Shepard mean Σ A_j W_kj v_j / Σ A_j W_kj over the real points `pts` in
+/// particle k's list `nbr`, or None if the list holds none of them.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn shepard_velocity<P: super::points::HasPos>(
+    nbr: &crate::neighbours::Neighbours,
+    k: usize,
+    pts: &[P],
+    area: impl Fn(&P) -> f64,
+    vx: &[f64],
+    vz: &[f64],
+    x: f64,
+    z: f64,
+    kernel: &crate::kernel::Wendland2D,
+) -> Option<[f64; 2]> {
+    let (mut sw, mut sx, mut sz) = (0.0, 0.0, 0.0);
+    nbr.each_real(k, pts, x, z, kernel.support_sq, |j, q, _, _, r2| {
+        let w = area(q) * kernel.w(r2.sqrt());
+        (sw, sx, sz) = (sw + w, sx + w * vx[j], sz + w * vz[j]);
+    });
+    (sw > 0.0).then(|| [sx / sw, sz / sw])
+}
+
 /// The water velocity interpolated (Shepard over the real water, the
-/// particle itself included) at every water particle that takes drag, ŵ(x_a);
-/// a particle without drag keeps its own velocity.
+/// particle itself included: a list within one set holds its own particle)
+/// at every water particle that takes drag, ŵ(x_a); a particle without drag
+/// keeps its own velocity.
 pub fn water_motion_at_particles(
     water: &PointSet<WaterPoint>,
     v: &DragVelocities,
@@ -212,21 +226,7 @@ pub fn water_motion_at_particles(
     out.par_iter_mut().enumerate().with_min_len(128).for_each(|(a, o)| {
         let pa = &water.pts[a];
         let own = [v.water_vx[a], v.water_vz[a]];
-        if pa.k_drag <= 0.0 {
-            *o = own;
-            return;
-        }
-        let (mut sw, mut sx, mut sz, mut own_listed) = (0.0, 0.0, 0.0, false);
-        ww.each_real(a, &water.pts, pa.x, pa.z, kernel.support_sq, |j, q, _, _, r2| {
-            own_listed |= j == a;
-            let w = q.area * kernel.w(r2.sqrt());
-            (sw, sx, sz) = (sw + w, sx + w * v.water_vx[j], sz + w * v.water_vz[j]);
-        });
-        if !own_listed {
-            let w = pa.area * kernel.w(0.0);
-            (sw, sx, sz) = (sw + w, sx + w * own[0], sz + w * own[1]);
-        }
-        *o = [sx / sw, sz / sw];
+        *o = if pa.k_drag > 0.0 { shepard_velocity(ww, a, &water.pts, |q| q.area, v.water_vx, v.water_vz, pa.x, pa.z, kernel).unwrap_or(own) } else { own };
     });
 }
 

@@ -171,8 +171,8 @@ mod tests {
         let (m, d0, sd) = (3.0, 0.05, 0.03);
         let st = ContactStep { dt_contact: 1e-3, tau: 0.8e-3 };
         let form = Normal::Predictor;
-        // approaching at 2 m/s under a push into the surface: after the kick
-        // and the drift the particle stands exactly at d0, whatever it brought
+        // approaching (at 2 and 0.54 m/s) or at rest, pushed into the surface:
+        // after the kick and the drift it stands exactly at d0, whatever it brought
         for (v, a) in [([-1.2, -1.6], [-3.0, -4.0]), ([0.3, -0.9], [5.0, -20.0]), ([0.0, 0.0], [0.0, -9.81])] {
             let f = contact_force(m, sd, n, v, a, d0, 0.05, 0.0, st, form, Stick::Velocity);
             let vn = |u: [f64; 2]| u[0] * n[0] + u[1] * n[1];

@@ -471,7 +471,8 @@ pub struct BodySection {
     #[serde(default)]
     pub ghost_walls: bool,
     /// Form of the tangential stick force against soil and water: "velocity"
-    /// (default, the paper's printed form, a damper on the slip) or
+    /// (default, the paper's printed form in leapfrog: the slip stopped
+    /// within the kick, blind to other forces) or
     /// "predictor" (holds static friction; structures::contact).
     #[serde(default)]
     pub stick: crate::structures::contact::Stick,

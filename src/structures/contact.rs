@@ -4,11 +4,16 @@
 //! Normal: F_n = (1 − ς) (2m/Δt²) (d0 + G·n) n when the particle is within d0
 //! (G·n = −signed distance). Tangential trial (stick), capped at ξ |F_n|
 //! (Coulomb), in one of two forms ([`Stick`], per body):
-//! - `velocity` (default): the paper's printed form F'_τ = −(2m/Δt²) Δu_τ
-//!   with Δu_τ = v_τ Δt from the slip velocity alone, F'_τ = −(2m/Δt) v_τ. A
-//!   damper on the slip: a particle under a steady tangential push F below
-//!   the cap slides on at F Δt/(2m) (centimetres per second under a loaded
-//!   spudcan), so nothing is held by static friction;
+//! - `velocity` (default): the slip velocity removed within the kick,
+//!   F'_τ = −(m/τ) v_τ, blind to the particle's other forces. The paper
+//!   prints −(2m/Δt²) Δu_τ: the force that cancels the displacement
+//!   Δu_τ = v_τ Δt over a step of constant acceleration (v Δt + F Δt²/2m = 0).
+//!   In leapfrog the step's displacement is Δt v_{n+½}, and the same
+//!   condition gives m/Δt, not 2m/Δt: the factor 2 sends v_τ to −v_τ every
+//!   step, an undamped period-2 mode (measured: with the `smoothed` drag,
+//!   which does not damp it, the U-tube roof's top soil row flipped its
+//!   velocity each step, growing 4 % per step from ±0.05 to ±2.6 m/s). A particle under a steady tangential push F
+//!   below the cap slides on at F τ/m, so nothing is held by static friction;
 //! - `predictor`: the force that makes the tangential relative displacement
 //!   over the coming step zero given the particle's other forces ("no
 //!   sliding permitted", the predictor of Wang et al. 2013): with the
@@ -48,7 +53,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Stick {
-    /// F'_τ = −(2m/Δt) v_τ (the paper's printed form).
+    /// F'_τ = −(m/τ) v_τ (the paper's printed form, in leapfrog).
     #[default]
     Velocity,
     /// F'_τ = −m (v_τ/τ + a_τ) (Wang et al. 2013's predictor).
@@ -113,8 +118,8 @@ pub fn contact_force(
     };
     let vt = tangential(v_rel);
     let mut ft = match stick {
-        // Δu_τ = v_τ Δt, so F'_τ = −(2m/Δt) v_τ
-        Stick::Velocity => [-k * dt_contact * vt[0], -k * dt_contact * vt[1]],
+        // v_τ,n+½ = v_τ + τ F'_τ/m = 0
+        Stick::Velocity => [-mass * vt[0] / tau, -mass * vt[1] / tau],
         Stick::Predictor => {
             // v_τ,n+½ = v_τ + τ (a_τ + F'_τ/m) = 0
             let at = tangential(a_rel);
@@ -157,9 +162,11 @@ mod tests {
         // at rest under that push: the stick force is the push, −m a_τ
         let f = contact_force(2.0, 0.04, n, [0.0, 0.0], [a, 0.0], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
         assert!((f[0] + 2.0 * a).abs() < 1e-12);
-        // the velocity form: a damper on the slip, −2m v/Δt, blind to the push
+        // the velocity form: the slip stopped within the kick, −m v/τ, blind to
+        // the push (not reversed: the printed 2m/Δt sent v to −v every step)
         let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, 0.0], 0.05, 0.05, 0.5, st, Normal::Penalty, Stick::Velocity);
-        assert!((f[0] + 2.0 * 2.0 * v / dt).abs() < 1e-12);
+        assert!((f[0] + 2.0 * v / tau).abs() < 1e-12);
+        assert!((v + tau * f[0] / 2.0).abs() < 1e-15);
         // frictionless (water): purely normal
         let f = contact_force(2.0, 0.04, n, [3.0, 0.0], [1.0, 0.0], 0.05, 0.05, 0.0, st, Normal::Penalty, P);
         assert_eq!(f[0], 0.0);

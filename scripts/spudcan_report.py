@@ -164,12 +164,16 @@ def main():
                 table.append(f"| {kind} | {dd} | {n} | {steps} | {wall:.0f} | {q} | {v / 1e3:.0f} | "
                              f"{f'{paper / 1e3:.0f}' if paper else '–'} | "
                              f"{f'{v / paper:.2f}' if paper else '–'} | {' / '.join(isos)} |")
-        # field pictures at the finest resolution
-        dd, d = runs[-1]
-        s = series[dd]
-        snaps = snapshots(d, "water")
+        # field pictures from the finest run that reaches the depth (a finest
+        # run cut short, as the sand's 0.125 m one, leaves the deeper ones to the next)
         diameter = tomllib.loads(SCENES[kind].read_text())["bodies"][0]["shape"]["diameter_m"]
         for target in ([0.4] if kind == "sand" else [0.4, 0.8]) + ([0.67] if kind == "sand" else []):
+            reach = [(dd, d) for dd, d in runs if np.max(series[dd]["penetration_over_diameter"]) >= target - 0.01]
+            if not reach:
+                continue
+            dd, d = min(reach, key=lambda r: float(r[0]))
+            s = series[dd]
+            snaps = snapshots(d, "water")
             t_at = np.interp(target, s["penetration_over_diameter"], s["time"])
             t, f = min(snaps, key=lambda p: abs(p[0] - t_at))
             ddt = float(np.interp(t, s["time"], s["penetration_over_diameter"]))

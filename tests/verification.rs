@@ -168,7 +168,10 @@ fn consolidation_axisymmetric_within_5_percent() {
 /// upstream top corner is marginally stable (measured with the corrected drag:
 /// the same 30 s run completes or blows up at 21 s depending on the step
 /// sequence; the flowing U-tube at Δd = 0.1 m stops there at 143 s with either
-/// drag form), and this test is about the water's packing.
+/// drag form), and this test is about the water's packing. (That stick was
+/// the velocity form's 2m/Δt, which reversed the slip every step; in its
+/// leapfrog form since 2026-12-18's seventh session the flowing U-tube at
+/// Δd = 0.1 m runs to 200 s.)
 #[test]
 fn utube_at_rest_keeps_its_levels_with_packing_relaxation() {
     let text = std::fs::read_to_string(common::scene_path("utube.toml")).unwrap();

@@ -108,8 +108,9 @@ fn consolidation_for_the_applied_stress_within_5_percent() {
 
 /// U-tube seepage against Darcy over 0–40 s, 0.03.
 #[test]
-#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.298 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
-            t = 35.5 s, slower than Darcy throughout (0.692 against 0.449 at 40 s; linear δ-SPH, 2026-12-18); with the \
+#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.222 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
+            t = 40 s, slower than Darcy throughout (0.671 against 0.449 at 40 s; 2026-12-18 seventh session, the contact's \
+            leapfrog stick; before it 0.298, worst at 35.5 s, linear δ-SPH); with the \
             hydrostatic form, whose pore drainage added ≈ 26 % to the block's k at this Δd: 0.062, worst at 8 s"]
 fn utube_level_difference_follows_darcy() {
     let (ev, _, _) = run_case("utube", "utube.toml", 0.1, 40.0);

@@ -9,11 +9,13 @@
 //!   prints −(2m/Δt²) Δu_τ: the force that cancels the displacement
 //!   Δu_τ = v_τ Δt over a step of constant acceleration (v Δt + F Δt²/2m = 0).
 //!   In leapfrog the step's displacement is Δt v_{n+½}, and the same
-//!   condition gives m/Δt, not 2m/Δt: the factor 2 sends v_τ to −v_τ every
-//!   step, an undamped period-2 mode (measured: with the `smoothed` drag,
-//!   which does not damp it, the U-tube roof's top soil row flipped its
-//!   velocity each step, growing 4 % per step from ±0.05 to ±2.6 m/s). A particle under a steady tangential push F
-//!   below the cap slides on at F τ/m, so nothing is held by static friction;
+//!   condition gives m/τ (τ = Δt but in a first or landing step), not
+//!   2m/Δt: the factor 2 sends v_τ to −v_τ every step, an undamped
+//!   period-2 mode (measured: with the `smoothed` drag, which does not damp
+//!   it, the U-tube roof's top soil row flipped its velocity each step,
+//!   growing 4 % per step from ±0.05 to ±2.6 m/s). A particle under a steady
+//!   tangential push F below the cap slides on at F τ/m, so nothing is held
+//!   by static friction;
 //! - `predictor`: the force that makes the tangential relative displacement
 //!   over the coming step zero given the particle's other forces ("no
 //!   sliding permitted", the predictor of Wang et al. 2013): with the

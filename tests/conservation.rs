@@ -180,6 +180,16 @@ fn soil_pass(sim: &Simulation, soil: &PointSet<SoilPoint>, water: Option<(&Point
     Acc { ax, az, drag }
 }
 
+/// Both phases' points of a two-phase `sim` and both force passes on them as
+/// the solver's state has them (water, soil, water pass, soil pass).
+fn both_passes(sim: &Simulation) -> (&PointSet<WaterPoint>, &PointSet<SoilPoint>, Acc, Acc) {
+    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
+    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
+    let aw = water_pass(sim, w, Some((s, sg)));
+    let as_ = soil_pass(sim, s, Some((w, wg)));
+    (w, s, aw, as_)
+}
+
 /// (Σ m a_x, Σ m a_z, Σ |m a|) of the pair terms: gravity taken out of a_z and,
 /// in r–z, the hoop terms (not pair terms) out of the x sums by skipping x.
 fn momentum_rate(masses: &[f64], acc: &Acc, g: f64) -> (f64, f64, f64) {
@@ -353,10 +363,7 @@ fn drag(axisymmetric: bool, permeability: f64) {
 
 fn drag_form(axisymmetric: bool, permeability: f64, form: mudline::scene::DragVelocity) {
     let sim = randomised(Phases::Both, axisymmetric, permeability, 53);
-    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
-    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
-    let aw = water_pass(&sim, w, Some((s, sg)));
-    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let (w, s, aw, as_) = both_passes(&sim);
     let tau = 1e-3;
     let stiff = s.pts.iter().zip(&as_.drag).map(|(p, c)| tau * c / p.m).fold(0.0, f64::max);
     eprintln!("k = {permeability:e} m/s: max τ C_i/m_i = {stiff:.3e}");
@@ -425,10 +432,7 @@ fn drag_impulses_conserve_momentum_axisymmetric() {
 #[test]
 fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
     let sim = randomised(Phases::Both, false, 2e-7, 53);
-    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
-    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
-    let aw = water_pass(&sim, w, Some((s, sg)));
-    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let (w, s, aw, as_) = both_passes(&sim);
     let tau = 1e-3;
     let nb = sim.neighbour_lists();
     let ctx = sim.cfg.ctx();
@@ -467,10 +471,7 @@ fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
 #[test]
 fn smoothed_drag_sees_a_water_particles_own_slip_only_through_the_water_mean() {
     let sim = randomised(Phases::Both, false, 2e-7, 53);
-    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
-    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
-    let aw = water_pass(&sim, w, Some((s, sg)));
-    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let (w, s, aw, as_) = both_passes(&sim);
     let (tau, nb, ctx) = (1e-3, sim.neighbour_lists(), sim.cfg.ctx());
     let kernel = ctx.kernel;
     // a water particle with drag, the one nearest the soil's centroid
@@ -541,10 +542,7 @@ fn refined_stiff_drag_conserves_momentum_and_solves_backward_euler() {
     for axisymmetric in [false, true] {
         let k = 2e-7;
         let sim = randomised(Phases::Both, axisymmetric, k, 59);
-        let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
-        let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
-        let aw = water_pass(&sim, w, Some((s, sg)));
-        let as_ = soil_pass(&sim, s, Some((w, wg)));
+        let (w, s, aw, as_) = both_passes(&sim);
         let tau = 1e-3;
         let mut rng = Lcg(11);
         let (svx, svz): (Vec<f64>, Vec<f64>) = (0..s.pts.len()).map(|_| (rng.sym(1.0), rng.sym(1.0))).unzip();
@@ -665,10 +663,7 @@ table = [[0.0, 0.3, -0.2]]
     sim.restore_state(&st).unwrap();
     assert_eq!(sim.ghost_count(), 0);
 
-    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
-    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
-    let aw = water_pass(&sim, w, Some((s, sg)));
-    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let (_, _, aw, as_) = both_passes(&sim);
     let before = sim.save_state();
     sim.step(None).unwrap();
     let after = &sim.state;
@@ -706,10 +701,7 @@ table = [[0.0, 0.3, -0.2]]
 fn a_shared_motion_is_not_dragged() {
     let scene = Scene::from_toml(&scene_text(Phases::Both, false, 2e-7)).unwrap();
     let sim = Simulation::new(scene).unwrap();
-    let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
-    let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
-    let aw = water_pass(&sim, w, Some((s, sg)));
-    let as_ = soil_pass(&sim, s, Some((w, wg)));
+    let (w, s, aw, as_) = both_passes(&sim);
     let h = sim.cfg.ctx().kernel.h;
     let nb = sim.neighbour_lists();
     // the mixture block is x ∈ [−1, 1], z ∈ [−1, 0.5]; a particle 4h inside has
@@ -759,10 +751,7 @@ fn a_shared_motion_is_not_dragged() {
 fn stiff_corrected_drag_is_stable_and_dissipative() {
     for axisymmetric in [false, true] {
         let sim = randomised(Phases::Both, axisymmetric, 2e-7, 61);
-        let (w, s) = (sim.water_points().unwrap(), sim.soil_points().unwrap());
-        let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
-        let aw = water_pass(&sim, w, Some((s, sg)));
-        let as_ = soil_pass(&sim, s, Some((w, wg)));
+        let (w, s, aw, as_) = both_passes(&sim);
         let nb = sim.neighbour_lists();
         let ctx = sim.cfg.ctx();
         let tau = 1e-3;

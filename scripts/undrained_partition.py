@@ -20,7 +20,6 @@ phase's vertical displacement since t = 0; Darcy allows ~1e-5 m). Prints Markdow
 """
 
 import argparse
-import csv
 import pathlib
 import sys
 import tomllib
@@ -28,7 +27,7 @@ import tomllib
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from spudcan_report import read_vtu, snapshots  # noqa: E402
+from spudcan_report import read_series, read_vtu, snapshots  # noqa: E402
 
 
 def fields(path):
@@ -39,15 +38,6 @@ def fields(path):
     return d
 
 
-def penetration_time(run, target):
-    with open(run / "series.csv") as f:
-        rows = list(csv.reader(f))
-    head = [h.split(" [")[0] for h in rows[0]]
-    data = np.array([[float(x) for x in r] for r in rows[1:]])
-    t, dd = data[:, head.index("time")], data[:, head.index("penetration_over_diameter")]
-    return float(np.interp(target, dd, t)) if dd.max() >= target else None
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--scene", required=True)
@@ -55,9 +45,8 @@ def main():
     ap.add_argument("--at", action="append", type=float, help="d/D (default 0.4 and 0.8)")
     args = ap.parse_args()
     scene = tomllib.loads(pathlib.Path(args.scene).read_text())
-    soil, water, body = scene["soil"], scene["water"], scene["bodies"][0]
-    shape = body["shape"]
-    diameter, tip0 = shape["diameter_m"], shape["tip_z_m"]
+    soil, water, shape = scene["soil"], scene["water"], scene["bodies"][0]["shape"]
+    diameter = shape["diameter_m"]
     mudline = max(r["z_m"][1] for r in soil["regions"])
     n0, nu = soil["porosity"], soil["poisson_ratio"]
     e0, ke = soil["youngs_modulus_pa"], soil.get("youngs_modulus_gradient_pa_m", 0.0)
@@ -73,20 +62,18 @@ def main():
         s0, w0 = fields(soil_snaps[0][1]), fields(water_snaps[0][1])
         s_index = {int(i): k for k, i in enumerate(s0["id"])}
         w_index = {int(i): k for k, i in enumerate(w0["id"])}
+        series = read_series(run / "series.csv")
+        time, d_over_d = series["time"], series["penetration_over_diameter"]
         for target in args.at or [0.4, 0.8]:
-            t = penetration_time(run, target)
-            if t is None:
+            if d_over_d.max() < target:
                 continue
+            t = float(np.interp(target, d_over_d, time))
             k = int(np.argmin([abs(ts - t) for ts, _ in soil_snaps]))
             ts = soil_snaps[k][0]
             s, w = fields(soil_snaps[k][1]), fields(water_snaps[k][1])
             # the tip's elevation at the snapshot (the series' tip depth there)
-            with open(run / "series.csv") as f:
-                rows = list(csv.reader(f))
-            head = [h.split(" [")[0] for h in rows[0]]
-            data = np.array([[float(x) for x in r] for r in rows[1:]])
-            tip = mudline - float(np.interp(ts, data[:, head.index("time")], data[:, head.index("tip_depth")]))
-            dd_at = float(np.interp(ts, data[:, head.index("time")], data[:, head.index("penetration_over_diameter")]))
+            tip = mudline - float(np.interp(ts, time, series["tip_depth"]))
+            dd_at = float(np.interp(ts, time, d_over_d))
             j0 = np.array([s_index[int(i)] for i in s["id"]])
             a0 = np.array([w_index[int(i)] for i in w["id"]])
             bulk = (e0 + ke * (mudline - s0["z"][j0])) / (3.0 * (1.0 - 2.0 * nu))

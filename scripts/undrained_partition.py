@@ -16,7 +16,10 @@ The table prints both, and each phase's own volumetric strain in the box: the
 skeleton's from its apparent density (1 − n) ρ_s, the pore water's from its
 apparent density n ρ̃ (water particles in the same box, by id), and how far the
 skeleton has moved down past its pore water there (the box means of each
-phase's vertical displacement since t = 0; Darcy allows ~1e-5 m). Prints Markdown.
+phase's vertical displacement since t = 0; Darcy allows ~1e-5 m), and the median
+stretch e of the skeleton's lattice there (F fitted by least squares to each soil
+particle's neighbours within 2.4 Δd, matched by id to t = 0; e = (λ1/λ2)^¼ − 1 of
+FᵀF, the e of F = diag(1 + e, 1/(1 + e))). Prints Markdown.
 """
 
 import argparse
@@ -38,6 +41,20 @@ def fields(path):
     return d
 
 
+def lattice_stretch(x0, x, sel, reach):
+    """Median stretch e of the deformation gradient fitted around each selected particle."""
+    out = []
+    for a in np.where(sel)[0]:
+        nb = np.hypot(*(x0 - x0[a]).T) < reach
+        nb[a] = False
+        if nb.sum() < 6:
+            continue
+        f = np.linalg.lstsq(x0[nb] - x0[a], x[nb] - x[a], rcond=None)[0].T
+        lam = np.linalg.eigvalsh(f.T @ f)
+        out.append((lam[1] / lam[0]) ** 0.25 - 1.0)
+    return float(np.median(out)) if out else float("nan")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--scene", required=True)
@@ -51,13 +68,17 @@ def main():
     n0, nu = soil["porosity"], soil["poisson_ratio"]
     e0, ke = soil["youngs_modulus_pa"], soil.get("youngs_modulus_gradient_pa_m", 0.0)
     kf = water["density_kg_m3"] * water["sound_speed_m_s"] ** 2
+    spacing = scene["simulation"]["spacing_m"]
     boxes = [("r < D/4, 0–0.1 D below the tip", 0.25, 0.0, 0.1),
              ("r < D/4, 0.1–0.25 D below the tip", 0.25, 0.1, 0.25),
              ("r < D/2, 0–0.25 D below the tip", 0.5, 0.0, 0.25)]
     print("| run | d/D | box | soil particles | Δu [kPa] | Δp' [kPa] | Δσ = Δp' + Δu [kPa] | Δu/Δσ | B | B Δσ [kPa] "
-          "| ε_v skeleton | ε_v pore water | skeleton's descent past its water [m] |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| ε_v skeleton | ε_v pore water | skeleton's descent past its water [m] | lattice stretch e |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for run in map(pathlib.Path, args.run):
+        # the run's spacing: --spacing overrides the scene's, so take it from the lattice
+        zs = np.unique(np.round(fields(snapshots(run, "soil")[0][1])["z"], 6))
+        dd = float(np.median(np.diff(zs))) if len(zs) > 1 else spacing
         soil_snaps, water_snaps = snapshots(run, "soil"), snapshots(run, "water")
         s0, w0 = fields(soil_snaps[0][1]), fields(water_snaps[0][1])
         s_index = {int(i): k for k, i in enumerate(s0["id"])}
@@ -82,6 +103,7 @@ def main():
             ev_s = s["apparent_density_kg_m3"] / s0["apparent_density_kg_m3"][j0] - 1.0
             ev_w = w["apparent_density_kg_m3"] / w0["apparent_density_kg_m3"][a0] - 1.0
             dz_s, dz_w = s["z"] - s0["z"][j0], w["z"] - w0["z"][a0]
+            x0, x = np.c_[s0["r"][j0], s0["z"][j0]], np.c_[s["r"], s["z"]]
             for label, rmax, top, bottom in boxes:
                 def inside(d):
                     return (d["r"] < rmax * diameter) & (d["z"] < tip - top * diameter) & (d["z"] > tip - bottom * diameter)
@@ -93,7 +115,7 @@ def main():
                 print(f"| {run.name} | {dd_at:.2f} (t = {ts:.0f} s) | {label} | {sel.sum()} | {du[sel].mean() / 1e3:.0f} "
                       f"| {dpe[sel].mean() / 1e3:.0f} | {total / 1e3:.0f} | {du[sel].mean() / total:.2f} | {b.mean():.2f} "
                       f"| {b.mean() * total / 1e3:.0f} | {ev_s[sel].mean() * 100:+.2f} % | {ev_w[wsel].mean() * 100:+.2f} % "
-                      f"| {dz_w[wsel].mean() - dz_s[sel].mean():.3f} |")
+                      f"| {dz_w[wsel].mean() - dz_s[sel].mean():.3f} | {lattice_stretch(x0, x, sel, 2.4 * dd):.3f} |")
 
 
 if __name__ == "__main__":

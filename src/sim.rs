@@ -239,6 +239,7 @@ impl Simulation {
             ap_exponent: kernel.w(0.0) / kernel.w(dd),
             inv_w_dd: 1.0 / kernel.w(dd),
             reference_level: w.reference_level_m,
+            background_level: w.background_level_m(),
             packing_relax: w.packing_relaxation,
             lattice_coverage: kernel.lattice_coverage(dd),
             inv_lattice_divergence: 1.0 / kernel.lattice_divergence(dd),
@@ -667,7 +668,7 @@ impl Simulation {
                     s_real: soil_sum[a],
                     chi: mixture[a],
                     ph: if mixture[a] > 0.0 {
-                        mixture[a] * wr * crate::scene::hydrostatic_pressure(tait.rho0, tait.c0, g, (wp.reference_level - z[a]).max(0.0))
+                        mixture[a] * wr * crate::scene::hydrostatic_pressure(tait.rho0, tait.c0, g, (wp.background_level - z[a]).max(0.0))
                     } else {
                         0.0
                     },
@@ -967,7 +968,7 @@ impl Simulation {
             // and the hydrostatic pore pressure those pairs leave out
             if let (Some(wp), Some(pts), true) = (&self.cfg.water, &self.work.water_pts, self.cfg.soil.is_some()) {
                 let ctx = self.cfg.ctx();
-                let (rho0, c0, g, level) = (wp.tait.rho0, wp.tait.c0, self.cfg.gravity, wp.reference_level);
+                let (rho0, c0, g, level) = (wp.tait.rho0, wp.tait.c0, self.cfg.gravity, wp.background_level);
                 let p_hyd = |z: f64| crate::scene::hydrostatic_pressure(rho0, c0, g, (level - z).max(0.0));
                 for b in self.state.bodies.iter_mut().filter(|b| b.ghost_walls && b.contacts_water) {
                     let f = crate::structures::buried_faces::hydrostatic_face_force(&ctx, &b.current_shape(), pts, &w.mixture, p_hyd);

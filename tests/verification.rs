@@ -108,10 +108,10 @@ fn consolidation_for_the_applied_stress_within_5_percent() {
 
 /// U-tube seepage against Darcy over 0–40 s, 0.03.
 #[test]
-#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.222 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
-            t = 40 s, slower than Darcy throughout (0.671 against 0.449 at 40 s; 2026-12-18 seventh session, the contact's \
-            leapfrog stick; before it 0.298, worst at 35.5 s, linear δ-SPH); with the \
-            hydrostatic form, whose pore drainage added ≈ 26 % to the block's k at this Δd: 0.062, worst at 8 s"]
+#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.062 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
+            t = 6.5 s, faster than Darcy from 5 s (0.816 against 0.878 at 6.5 s, 0.425 against 0.449 at 40 s; 2026-12-20 \
+            ninth session, the pores' background p̂ from the lowest still-water level; before it 0.222, worst at 40 s, \
+            slower than Darcy throughout, with p̂ from the mean level)"]
 fn utube_level_difference_follows_darcy() {
     let (ev, _, _) = run_case("utube", "utube.toml", 0.1, 40.0);
     let scene = common::scene("utube.toml");
@@ -121,6 +121,25 @@ fn utube_level_difference_follows_darcy() {
         eprintln!("U-tube t = {t:5.1} s: δZ/δZ0 = {v:.4}, Darcy {darcy:.4}, difference {:+.4}", v - darcy);
     }
     assert!(ev.errors[0] <= 0.03, "U-tube error {:.4} over 0–40 s (tolerance 0.03): {}", ev.errors[0], ev.note);
+}
+
+/// The pore water's hydrostatic background p̂ stands at the lowest still-water
+/// level a scene starts from: the U-tube's right arm (2.0 m), not the mean level
+/// its excess pressures are reported against (2.675 m); in every scene with one
+/// level it is that level.
+#[test]
+fn background_level_is_the_lowest_still_water_level() {
+    for (file, expected) in [
+        ("utube.toml", 2.0),
+        ("hydrostatic.toml", 3.0),
+        ("consolidation.toml", 12.0),
+        ("spudcan_sand.toml", 10.0),
+        ("spudcan_clay.toml", 21.25),
+    ] {
+        let water = common::scene(file).water.unwrap();
+        assert_eq!(water.background_level_m(), expected, "{file}");
+    }
+    assert_eq!(common::scene("utube.toml").water.unwrap().reference_level_m, 2.675);
 }
 
 /// Issue 3: 1-D consolidation in r–z reproduces the plane-strain analytic

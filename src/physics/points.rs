@@ -91,7 +91,7 @@ pub struct WaterPoint {
     pub c: f64,
     /// w p̃: the pressure term of the momentum sum [Pa] (ring weight times pressure).
     pub pw: f64,
-    /// χ w p̂: the hydrostatic background pressure (from `water.reference_level_m`)
+    /// χ w p̂: the hydrostatic background pressure (from the scene's lowest still-water level)
     /// that the pressure term takes in consistent difference form [Pa].
     pub ph: f64,
     /// Porosity n.
@@ -323,6 +323,8 @@ pub struct WaterParams {
     pub inv_w_dd: f64,
     /// Still-water level for excess pore pressure [m].
     pub reference_level: f64,
+    /// Level of the hydrostatic background p̂ ([`crate::scene::WaterSection::background_level_m`]) [m].
+    pub background_level: f64,
     /// Packing relaxation per step (0 = off) and the square-lattice coverage C0 = Σ Δd² W.
     pub packing_relax: f64,
     pub lattice_coverage: f64,

@@ -153,6 +153,9 @@ fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
     // The symmetric form's zeroth-order term p_a Σ A ∇W regularises free
     // water, but in the soil the drag stops the particles from relaxing and
     // with the full p it drives spurious seepage (2–3 × Darcy in the U-tube).
+    // p̂ stands at the scene's lowest still-water level, so p − p̂ starts ≥ 0:
+    // where it is negative this term pulls the pore water into clumps (the
+    // U-tube's pores emptied with p̂ from its mean level).
     let mut pres = pa.pw + pb.pw - 2.0 * pa.ph;
     if AP {
         let rr = pa.ap + pb.ap;

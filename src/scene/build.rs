@@ -51,7 +51,7 @@ impl Region {
         }
     }
 
-    fn top(&self) -> f64 {
+    pub(crate) fn top(&self) -> f64 {
         if let Some(z) = &self.z_m {
             return z[1];
         }

@@ -235,6 +235,28 @@ pub struct WaterSection {
     pub regions: Vec<Region>,
 }
 
+impl WaterSection {
+    /// Level of the hydrostatic background p̂ that the pore water's pressure
+    /// term takes in difference form (`physics::water_rates`): the lowest
+    /// still-water level the scene starts from (its regions' initial levels
+    /// and `reference_level_m`). The symmetric term then acts on p − p̂ ≥ 0 at
+    /// the start; from a higher level the remainder is negative in part of the
+    /// pores and pulls the pore water into clumps (measured in the U-tube,
+    /// docs/verification.md 2026-12-20, ninth session). Scenes with one level
+    /// get `reference_level_m`.
+    pub fn background_level_m(&self) -> f64 {
+        let mut level = self.reference_level_m;
+        for r in &self.regions {
+            level = level.min(match &r.hydrostatic_level_m {
+                Some(LevelSpec::Constant(l)) => *l,
+                Some(LevelSpec::Table(t)) => t.iter().map(|row| row[1]).fold(f64::INFINITY, f64::min),
+                None => r.top(),
+            });
+        }
+        level
+    }
+}
+
 /// See [`WaterSection::delta_sph_form`].
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]

@@ -9,26 +9,33 @@ n × the mean x-velocity of the pore water in its core (1.6 < x < 2.4, 0.1 < z <
 Darcy's flux k Δh / L for the head z + p̃ / (ρ0 g) across its faces (medians at
 0.15 < z < 0.85 m, x = 1.35–1.5 against 2.5–2.65 m); the flux that the level
 difference's decay implies, −½ dδZ/dt (arms as wide as the block is high); and how fast
-each arm's level moves. k, L and n are the scene's (0.01 m/s, 1 m, 0.45). Prints Markdown.
+each arm's level moves. k, n and L (the soil region's x-extent) are read from the scene
+(--scene, default examples/scenes/utube.toml). Prints Markdown.
 """
 
 import argparse
 import pathlib
 import sys
+import tomllib
 
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from spudcan_report import read_series, read_vtu, snapshots  # noqa: E402
 
-K, L, N, RHO0, G = 0.01, 1.0, 0.45, 1000.0, 9.81
+RHO0, G = 1000.0, 9.81
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("runs", nargs="+", type=pathlib.Path)
     ap.add_argument("--windows", default="2-20,20-40", help="time windows a-b [s], comma separated")
+    ap.add_argument("--scene", type=pathlib.Path, default=pathlib.Path(__file__).resolve().parents[1] / "examples/scenes/utube.toml")
     args = ap.parse_args()
+    soil = tomllib.loads(args.scene.read_text())["soil"]
+    k, n = soil["permeability_m_s"], soil["porosity"]
+    x0, x1 = soil["regions"][0]["x_m"]
+    length = x1 - x0
     windows = [tuple(float(v) for v in w.split("-")) for w in args.windows.split(",")]
     print("| run | window [s] | n v in the core [mm/s] | Darcy of the face heads [mm/s] | ratio "
           "| −½ dδZ/dt [mm/s] | left arm falls / right arm rises [mm/s] |")
@@ -44,7 +51,7 @@ def main():
             core = (x > 1.6) & (x < 2.4) & (z > 0.1) & (z < 0.9)
             band = (z > 0.15) & (z < 0.85)
             up, down = band & (x > 1.35) & (x < 1.5), band & (x > 2.5) & (x < 2.65)
-            rows.append((t, N * d["velocity_m_s"][core, 0].mean(), K * (np.median(head[up]) - np.median(head[down])) / L))
+            rows.append((t, n * d["velocity_m_s"][core, 0].mean(), k * (np.median(head[up]) - np.median(head[down])) / length))
         rows = np.array(rows)
         for a, b in windows:
             inside = (rows[:, 0] >= a) & (rows[:, 0] <= b)

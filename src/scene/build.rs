@@ -51,7 +51,17 @@ impl Region {
         }
     }
 
-    pub(crate) fn top(&self) -> f64 {
+    /// Still-water level of the region's initial pressure at x (default: its top).
+    fn level_at(&self, x: f64) -> f64 {
+        self.hydrostatic_level_m.as_ref().map(|l| l.at(x)).unwrap_or_else(|| self.top())
+    }
+
+    /// The lowest still-water level the region starts from.
+    pub(crate) fn lowest_level_m(&self) -> f64 {
+        self.hydrostatic_level_m.as_ref().map(LevelSpec::lowest).unwrap_or_else(|| self.top())
+    }
+
+    fn top(&self) -> f64 {
         if let Some(z) = &self.z_m {
             return z[1];
         }
@@ -115,7 +125,7 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
         let mut area = Vec::new();
         let mut add = |w: &mut Water, x: f64, z: f64, a: f64| -> Option<f64> {
             let r = ws.regions.iter().find(|r| r.contains(x, z))?;
-            let level = r.hydrostatic_level_m.as_ref().map(|l| l.at(x)).unwrap_or_else(|| r.top());
+            let level = r.level_at(x);
             let p = hydrostatic_pressure(ws.density_kg_m3, ws.sound_speed_m_s, g, (level - z).max(0.0));
             w.id.push(w.x.len() as u32);
             w.x.push(x);

@@ -142,6 +142,14 @@ impl LevelSpec {
             LevelSpec::Table(t) => interpolate_table(t, x),
         }
     }
+
+    /// The lowest level it gives anywhere (a table is linear between its rows).
+    pub fn lowest(&self) -> f64 {
+        match self {
+            LevelSpec::Constant(l) => *l,
+            LevelSpec::Table(t) => t.iter().map(|row| row[1]).fold(f64::INFINITY, f64::min),
+        }
+    }
 }
 
 /// Linear interpolation in a table of (key, value) rows sorted by key, held
@@ -247,11 +255,7 @@ impl WaterSection {
     pub fn background_level_m(&self) -> f64 {
         let mut level = self.reference_level_m;
         for r in &self.regions {
-            level = level.min(match &r.hydrostatic_level_m {
-                Some(LevelSpec::Constant(l)) => *l,
-                Some(LevelSpec::Table(t)) => t.iter().map(|row| row[1]).fold(f64::INFINITY, f64::min),
-                None => r.top(),
-            });
+            level = level.min(r.lowest_level_m());
         }
         level
     }

@@ -163,6 +163,8 @@ struct Work {
     rho_rate: Vec<[f64; 2]>,
     /// Kernel factors of the water pairs, from the force pass to the continuity pass.
     pair_cache: PairCache,
+    /// Interpolation sums of the water's wall particles.
+    wall_sums: Vec<[f64; 3]>,
 }
 
 pub struct Simulation {
@@ -226,6 +228,12 @@ impl Simulation {
                 b.soil_friction > 0.0,
                 bi as u32,
             );
+            if b.water_wall_particles && scene.water.is_some() {
+                // on the free water's lattice, as deep as the kernel reaches
+                let dw = scene.water.as_ref().and_then(|w| w.free_water_spacing_ratio).unwrap_or(1.0) * s.spacing_m;
+                let k = walls.polygons.len() - 1;
+                walls.add_wall_particles(k, dw, kernel.support());
+            }
         }
         let water = scene.water.as_ref().map(|w| WaterParams {
             tait: Tait::new(w.density_kg_m3, w.sound_speed_m_s),
@@ -548,6 +556,7 @@ impl Simulation {
             g.idx.start.clone_from(&nbr.water_ghost_cells);
             g.pts.clear();
             g.pts.extend(nbr.water_ghosts.iter().map(|d| WaterPoint { src: d[0], mirror: d[1], ..Default::default() }));
+            self.cfg.walls.place_wall_particles(&mut g.pts);
         }
         if let Some(g) = &mut w.soil_ghost {
             g.idx.start.clone_from(&nbr.soil_ghost_cells);
@@ -740,7 +749,12 @@ impl Simulation {
             let w = &mut self.work;
             if let (Some(pts), Some(ghost)) = (&mut w.water_pts, &mut w.water_ghost) {
                 let real = &pts.pts;
-                ghost.pts.par_iter_mut().with_min_len(1024).for_each(|g| *g = walls.refresh_water(g, &real[g.src as usize], &mirror));
+                ghost.pts.par_iter_mut().with_min_len(1024).for_each(|g| {
+                    if !walls.is_wall_particle(g.mirror) {
+                        *g = walls.refresh_water(g, &real[g.src as usize], &mirror)
+                    }
+                });
+                walls.wall_particle_fields(real, &mut ghost.pts, &self.state.nbr.ww, &self.cfg.kernel, &mirror, &mut w.wall_sums);
             }
             // soil: coverage by real water (drag normalisation) and interpolated pore pressure
             if let (Some(s), Some(sp), Some(sg), Some(wpts), Some(wg)) =

@@ -283,6 +283,20 @@ fn free_water_spacing_ratio_names_the_key_and_the_range() {
     assert_eq!(e.key, "water.packing_relaxation", "{e}");
 }
 
+/// Wall particles for a body's water need a fixed, ghost-walled body in plane
+/// strain; otherwise the scene is refused with the key and the reason.
+#[test]
+fn water_wall_particles_names_the_key_and_what_it_needs() {
+    let text = std::fs::read_to_string(common::scene_path("utube.toml")).unwrap();
+    assert!(Scene::from_toml(&text).is_ok());
+    let e = scene_error(&edit(&text, "ghost_walls = true ", "ghost_walls = false "));
+    assert_eq!(e.key, "bodies[0].water_wall_particles", "{e}");
+    assert!(e.message.contains("ghost_walls = true"), "{e}");
+    let e = scene_error(&edit(&text, "[bodies.motion]\nkind = \"fixed\"", "[bodies.motion]\nkind = \"velocity\"\ntable = [[0.0, 0.0, 0.0]]"));
+    assert_eq!(e.key, "bodies[0].water_wall_particles", "{e}");
+    assert!(e.message.contains("fixed"), "{e}");
+}
+
 /// Free water on its own lattice (Δd_w = (2/3) Δd over n = 0.45 soil, the
 /// U-tube's choice): a free particle away from the soil weighs ρ̃ Δd_w², 1.23 %
 /// below a pore particle's n ρ̃ Δd² at the same ρ̃, the free lattice holds

@@ -106,12 +106,9 @@ fn consolidation_for_the_applied_stress_within_5_percent() {
     assert!(ev.errors[1] <= 0.05, "consolidation error for the applied plate stress: {:.4} of q (tolerance 0.05)", ev.errors[1]);
 }
 
-/// U-tube seepage against Darcy over 0–40 s, 0.03.
+/// U-tube seepage against Darcy over 0–40 s, 0.03 (measured 0.021, worst at
+/// 14.5 s, with the block body's wall particles; 0.062 with its mirror images).
 #[test]
-#[ignore = "misses target: measured max |δZ/δZ0 − Darcy| = 0.062 over 0–40 s at Δd = 0.1 m (tol 0.03), worst at \
-            t = 6.5 s, faster than Darcy from 5 s (0.816 against 0.878 at 6.5 s, 0.425 against 0.449 at 40 s; 2026-12-20 \
-            ninth session, the pores' background p̂ from the lowest still-water level; before it 0.222, worst at 40 s, \
-            slower than Darcy throughout, with p̂ from the mean level)"]
 fn utube_level_difference_follows_darcy() {
     let (ev, _, _) = run_case("utube", "utube.toml", 0.1, 40.0);
     let scene = common::scene("utube.toml");
@@ -173,53 +170,119 @@ fn consolidation_axisymmetric_within_5_percent() {
     assert!(ev.errors[0] <= 0.05, "r–z consolidation error at Δd = 0.5 m: {:.4} of q (tolerance 0.05): {}", ev.errors[0], ev.note);
 }
 
-/// The U-tube with equal levels (2.675 m in both arms, the scene's mean),
-/// Δd = 0.1 m, 30 s: at rest, so both free surfaces must stay put. With the
-/// continuity density alone the water slowly over-packs (measured before the
-/// soil row under the roof was kept: kernel coverage Σ A W from the lattice's
-/// 1.018 to 1.095 and both levels 0.13 m lower after 50 s; now 0.26 m in 30 s);
-/// `water.packing_relaxation` = 0.01 ties the density to the packing
-/// (measured: levels within 0.021 m over 30 s). Asserted: with
-/// the relaxation both levels stay within 0.03 m (a third of Δd: the level
-/// probe is the top particle, which jitters by a fraction of a spacing) of
-/// their start, and without it the drift is larger than that — the test
-/// would notice if the relaxation stopped doing anything. The roof's soil
-/// friction is 1.0 here, not the scene's 1000: that stick spring at the block's
-/// upstream top corner is marginally stable (measured with the corrected drag:
-/// the same 30 s run completes or blows up at 21 s depending on the step
-/// sequence; the flowing U-tube at Δd = 0.1 m stops there at 143 s with either
-/// drag form), and this test is about the water's packing. (That stick was
-/// the velocity form's 2m/Δt, which reversed the slip every step; in its
-/// leapfrog form since 2026-12-18's seventh session the flowing U-tube at
-/// Δd = 0.1 m runs to 200 s.)
-#[test]
-fn utube_at_rest_keeps_its_levels_with_packing_relaxation() {
+/// The U-tube scene with equal levels (2.675 m in both arms, the scene's mean).
+fn utube_at_rest() -> String {
     let text = std::fs::read_to_string(common::scene_path("utube.toml")).unwrap();
     let rest = text
         .replace("[1.0, 3.35], [0.0, 3.35]]\nhydrostatic_level_m = 3.35", "[1.0, 2.675], [0.0, 2.675]]\nhydrostatic_level_m = 2.675")
         .replace("hydrostatic_level_m = [[1.5, 3.35], [2.5, 2.0]]", "hydrostatic_level_m = 2.675")
         .replace("[4.0, 2.0], [3.0, 2.0], [3.0, 1.0], [2.5, 1.0]]\nhydrostatic_level_m = 2.0", "[4.0, 2.675], [3.0, 2.675], [3.0, 1.0], [2.5, 1.0]]\nhydrostatic_level_m = 2.675");
     assert_ne!(rest, text);
+    rest
+}
+
+/// Largest move of either arm's level from its start over `seconds`, and the
+/// rms water speed at the end.
+fn level_drift(scene: mudline::Scene, seconds: u32) -> (f64, f64) {
+    let mut sim = Simulation::new(scene).unwrap();
+    let level = |sim: &Simulation| [mudline::probes::surface_level(sim, 0.5), mudline::probes::surface_level(sim, 3.5)];
+    let l0 = level(&sim);
+    let mut worst: f64 = 0.0;
+    for k in 1..=seconds {
+        sim.advance_to(k as f64).unwrap();
+        let l = level(&sim);
+        worst = worst.max((l[0] - l0[0]).abs()).max((l[1] - l0[1]).abs());
+    }
+    let w = sim.state.water.as_ref().unwrap();
+    let rms = ((0..w.len()).map(|a| w.vx[a] * w.vx[a] + w.vz[a] * w.vz[a]).sum::<f64>() / w.len() as f64).sqrt();
+    (worst, rms)
+}
+
+/// The U-tube at rest, Δd = 0.1 m, 30 s, as the scene has it (free water on
+/// its (2/3) Δd lattice, the block body's water boundary of wall particles):
+/// both free surfaces stay within 0.03 m of their start (a third of Δd: the
+/// level probe is the top particle, which jitters by a fraction of a
+/// spacing); measured 0.013 m. With the body's mirror images instead the
+/// levels drift 0.062 m (the convex corners pump the water): asserted above
+/// 0.03, so the test shows what the wall particles do.
+#[test]
+fn utube_at_rest_keeps_its_levels() {
+    let rest = utube_at_rest();
+    let run = |wall_particles: bool| {
+        let mut scene = mudline::Scene::from_toml(&rest).unwrap();
+        scene.simulation.spacing_m = 0.1;
+        assert!(scene.bodies[0].water_wall_particles);
+        scene.bodies[0].water_wall_particles = wall_particles;
+        level_drift(scene, 30)
+    };
+    let ((with, rms_with), (without, rms_without)) = (run(true), run(false));
+    eprintln!(
+        "U-tube at rest, 30 s: level drift {with:.4} m (rms speed {rms_with:.3} m/s) with wall particles, \
+         {without:.4} m ({rms_without:.3} m/s) with mirror images"
+    );
+    assert!(with <= 0.03, "levels moved {with:.4} m with the body's wall particles (tolerance 0.03 m)");
+    assert!(without > 0.03, "with mirror images the levels moved only {without:.4} m: the test no longer shows the corners' drift");
+}
+
+/// As above with the body's mirror images and one lattice (Δd for free and pore
+/// water): with the continuity density alone the water slowly over-packs
+/// (measured before the soil row under the roof was kept: kernel coverage
+/// Σ A W from the lattice's 1.018 to 1.095 and both levels 0.13 m lower after
+/// 50 s; now 0.26 m in 30 s); `water.packing_relaxation` = 0.01 ties the
+/// density to the packing (measured: levels within 0.021 m over 30 s).
+/// Asserted: with the relaxation both levels stay within 0.03 m of their
+/// start, and without it the drift is larger than that — the test would
+/// notice if the relaxation stopped doing anything. (With the body's wall
+/// particles the drift without relaxation is 0.012 m: the corners were its
+/// source.) The roof's soil friction is 1.0 here, not the scene's 1000: that
+/// stick spring at the block's upstream top corner was marginally stable in
+/// its velocity form (the 30 s run completed or blew up at 21 s depending on
+/// the step sequence), and this test is about the water's packing.
+#[test]
+fn utube_mirror_images_keep_their_levels_with_packing_relaxation() {
+    let rest = utube_at_rest();
     let drift = |relax: f64| {
         let mut scene = mudline::Scene::from_toml(&rest).unwrap();
         scene.simulation.spacing_m = 0.1;
+        scene.bodies[0].water_wall_particles = false;
         // the relaxation's target is the coverage of the one Δd lattice
         scene.water.as_mut().unwrap().free_water_spacing_ratio = None;
         scene.water.as_mut().unwrap().packing_relaxation = relax;
         scene.bodies[0].soil_friction = 1.0;
-        let mut sim = Simulation::new(scene).unwrap();
-        let level = |sim: &Simulation| [mudline::probes::surface_level(sim, 0.5), mudline::probes::surface_level(sim, 3.5)];
-        let l0 = level(&sim);
-        let mut worst: f64 = 0.0;
-        for k in 1..=30 {
-            sim.advance_to(k as f64).unwrap();
-            let l = level(&sim);
-            worst = worst.max((l[0] - l0[0]).abs()).max((l[1] - l0[1]).abs());
-        }
-        worst
+        level_drift(scene, 30).0
     };
     let (with, without) = (drift(0.01), drift(0.0));
-    eprintln!("U-tube at rest, 30 s: level drift {with:.4} m with packing relaxation 0.01, {without:.4} m without");
+    eprintln!("U-tube at rest (mirror images), 30 s: level drift {with:.4} m with packing relaxation 0.01, {without:.4} m without");
     assert!(with <= 0.03, "levels moved {with:.4} m with packing relaxation (tolerance 0.03 m)");
     assert!(without > 0.03, "without the relaxation the levels moved only {without:.4} m: the test no longer shows the drift");
+}
+
+/// A wall particle's pressure is the water's around it extrapolated
+/// hydrostatically: in the U-tube at rest every wall particle more than a
+/// support below the level holds the Tait hydrostatic pressure of its depth
+/// within 20 Pa (the extrapolation's second-order term, ½ (dρ̃/dz) g Δz², is
+/// about 5 Pa across a support at c = 20 m/s), at rest with the body.
+#[test]
+fn wall_particles_hold_the_hydrostatic_pressure() {
+    let mut scene = mudline::Scene::from_toml(&utube_at_rest()).unwrap();
+    scene.simulation.spacing_m = 0.1;
+    let (rho0, c0, g) = {
+        let w = scene.water.as_ref().unwrap();
+        (w.density_kg_m3, w.sound_speed_m_s, scene.simulation.gravity_m_s2)
+    };
+    let sim = Simulation::new(scene).unwrap();
+    let walls = &sim.cfg.walls;
+    let ghosts = sim.water_ghosts().unwrap();
+    let support = 2.4 * 0.1;
+    let mut checked = 0;
+    for p in ghosts.pts.iter().filter(|p| walls.is_wall_particle(p.mirror)) {
+        assert_eq!((p.vx, p.vz), (0.0, 0.0));
+        if p.z < 2.675 - support && p.p != 0.0 {
+            let exact = mudline::scene::hydrostatic_pressure(rho0, c0, g, 2.675 - p.z);
+            assert!((p.p - exact).abs() < 20.0, "wall particle at ({:.3}, {:.3}): p = {:.1} Pa, hydrostatic {exact:.1} Pa", p.x, p.z, p.p);
+            checked += 1;
+        }
+    }
+    assert!(checked > 200, "only {checked} wall particles checked");
+    eprintln!("{checked} wall particles within 20 Pa of hydrostatic");
 }

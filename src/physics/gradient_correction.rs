@@ -66,7 +66,7 @@ pub fn update<P: HasCorrection + HasVel + Copy + Send + Sync>(
     set.pts.par_iter_mut().zip(scratch.par_iter()).with_min_len(2048).for_each(|(p, m)| p.set_m(*m));
     let real = &set.pts;
     ghost.pts.par_iter_mut().with_min_len(2048).for_each(|g| {
-        let m = real[g.src()].m();
+        let m = real.get(g.src()).map_or([1.0, 0.0, 1.0], |r| r.m());
         g.set_m(super::walls::transform_sym(&mirrors[g.mirror()].q, m));
     });
 }

@@ -249,7 +249,8 @@ pub fn refresh_velocities<P: HasVel + Send + Sync>(
     real.par_iter_mut().enumerate().with_min_len(2048).for_each(|(i, p)| p.set_vel(vx[i], vz[i]));
     ghosts.par_iter_mut().with_min_len(2048).for_each(|g| {
         let s = g.src();
-        let (ux, uz) = mirrors[g.mirror()].velocity(vx[s], vz[s]);
+        // (a wall particle's src is its own index: its mirror ignores the source)
+        let (ux, uz) = mirrors[g.mirror()].velocity(vx.get(s).copied().unwrap_or(0.0), vz.get(s).copied().unwrap_or(0.0));
         g.set_vel(ux, uz);
     });
 }

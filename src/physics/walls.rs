@@ -17,6 +17,14 @@
 //! is cut, and in flow past a corner particles slowly pile up against the wall
 //! without their density rising (about 8 % extra packing after 40 s of U-tube
 //! flow); mirrored ghosts close the kernel.
+//!
+//! A fixed polygon may give water wall particles instead (`add_wall_particles`,
+//! scene key `water_wall_particles`): a lattice inside the body whose pressure
+//! is interpolated from the water around each and extrapolated
+//! hydrostatically (Adami et al. 2012). Mirror images cannot fill the wedge
+//! behind a convex corner: split by the nearest face, images pop in and out at
+//! the bisector as the water moves and a particle at the vertex has no image
+//! of its own, so the corners pump energy into the water.
 
 use super::eos::Tait;
 use super::points::{Ctx, SoilPoint, WaterPoint};
@@ -134,6 +142,17 @@ impl Mirror {
     }
 }
 
+/// A fixed wall particle of a body's water boundary (Adami et al. 2012): it
+/// stands still on a lattice inside the body and takes the pressure of the
+/// water around it, extrapolated hydrostatically to where it stands.
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+pub struct WallParticle {
+    pub x: f64,
+    pub z: f64,
+    pub area: f64,
+    pub mirror: u32,
+}
+
 /// A fixed polygon whose surface mirrors particles of some phases.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct GhostPolygon {
@@ -142,6 +161,9 @@ pub struct GhostPolygon {
     pub soil: bool,
     pub water_no_slip: bool,
     pub soil_no_slip: bool,
+    /// Water meets fixed wall particles here instead of mirror images.
+    #[serde(default)]
+    pub wall_particles: bool,
     /// Mirror indices of each edge, per phase (water, soil).
     edge_mirror: Vec<[u32; 2]>,
     /// The body this polygon is (its ghosts' reaction is that body's force).
@@ -166,6 +188,13 @@ pub struct Walls {
     side: [u32; 4],
     corner: [[u32; 2]; 2],
     pub polygons: Vec<GhostPolygon>,
+    /// Fixed wall particles of the water boundary of the polygons that have them.
+    #[serde(default)]
+    pub wall_particles: Vec<WallParticle>,
+    /// Whether each mirror is the wall particles' (no source: their fields
+    /// are interpolated from the water around them).
+    #[serde(default)]
+    pub wall_mirror: Vec<bool>,
 }
 
 /// What is needed to mirror water pressure and soil stress.
@@ -225,7 +254,8 @@ impl Walls {
         let t = Mirror::reflection([0.0, z_max], [0.0, 1.0], ns(top));
         let side = [push(l), push(r), push(b), push(t)];
         let corner = [[push(b.after(&l)), push(t.after(&l))], [push(b.after(&r)), push(t.after(&r))]];
-        Self { x_min, x_max, z_min, z_max, left, right, bottom, top, reach, mirrors, side, corner, polygons: Vec::new() }
+        let wall_mirror = vec![false; mirrors.len()];
+        Self { x_min, x_max, z_min, z_max, left, right, bottom, top, reach, mirrors, side, corner, polygons: Vec::new(), wall_particles: Vec::new(), wall_mirror }
     }
 
     /// Adds the polygon of body `body` whose edges mirror the given phases.
@@ -236,12 +266,50 @@ impl Walls {
         for _ in 0..n {
             self.mirrors.push(Mirror::reflection([0.0, 0.0], [1.0, 0.0], false));
             self.mirrors.push(Mirror::reflection([0.0, 0.0], [1.0, 0.0], false));
+            self.wall_mirror.extend([false, false]);
             let k = self.mirrors.len() as u32;
             edge_mirror.push([k - 2, k - 1]);
         }
-        self.polygons.push(GhostPolygon { shape: shape.clone(), water, soil, water_no_slip, soil_no_slip, edge_mirror, body });
+        self.polygons.push(GhostPolygon { shape: shape.clone(), water, soil, water_no_slip, soil_no_slip, wall_particles: false, edge_mirror, body });
         let k = self.polygons.len() - 1;
         self.move_polygon(k, shape, [0.0, 0.0]);
+    }
+
+    /// Gives fixed polygon `k` wall particles for water, on the lattice
+    /// (x_min + (i + ½) s, z_min + (j + ½) s) inside it down to `depth` below
+    /// its surface; its faces then mirror soil only. Mirror images cannot
+    /// fill the body behind a convex corner: split by the nearest face, the
+    /// images of the water on either side pop in and out at the bisector as
+    /// the water moves, and a particle next to the vertex has no image of its
+    /// own to keep it off the wall (measured in the U-tube at rest, Δd 0.1 m,
+    /// no soil: 0.2–0.4 m/s rms in the water after 10–20 s, 1 m/s at the
+    /// corners; with wall particles 4–8 mm/s in the channel).
+    pub fn add_wall_particles(&mut self, k: usize, spacing: f64, depth: f64) {
+        let body = self.polygons[k].body;
+        // a mirror of nothing: velocity, gradient and correction of a wall
+        // particle are set where its fields are interpolated
+        self.mirrors.push(Mirror { q: [0.0; 4], o: [0.0; 2], v: [0.0; 4], p: [0.0; 4], w_sign: 1.0, u: [0.0, 0.0], body });
+        self.wall_mirror.push(true);
+        let m = (self.mirrors.len() - 1) as u32;
+        let poly = &mut self.polygons[k];
+        poly.wall_particles = true;
+        let s = &poly.shape;
+        let (i0, i1) = (((s.bbox[0] - self.x_min) / spacing).floor() as i64, ((s.bbox[2] - self.x_min) / spacing).ceil() as i64);
+        let (j0, j1) = (((s.bbox[1] - self.z_min) / spacing).floor() as i64, ((s.bbox[3] - self.z_min) / spacing).ceil() as i64);
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let (x, z) = (self.x_min + (i as f64 + 0.5) * spacing, self.z_min + (j as f64 + 0.5) * spacing);
+                if s.contains(x, z) && s.signed_distance(x, z).is_some_and(|(d, _)| -d < depth) {
+                    self.wall_particles.push(WallParticle { x, z, area: spacing * spacing, mirror: m });
+                }
+            }
+        }
+    }
+
+    /// Whether mirror `m` is the wall particles'.
+    #[inline(always)]
+    pub fn is_wall_particle(&self, m: u32) -> bool {
+        self.wall_mirror.get(m as usize).copied().unwrap_or(false)
     }
 
     /// Places polygon `k` at its current shape, moving at `velocity`.
@@ -291,7 +359,7 @@ impl Walls {
             }
         }
         for poly in &self.polygons {
-            if !(if phase == 0 { poly.water } else { poly.soil }) {
+            if !(if phase == 0 { poly.water && !poly.wall_particles } else { poly.soil }) {
                 continue;
             }
             let s = &poly.shape;
@@ -398,6 +466,10 @@ impl Walls {
         for (i, p) in real.iter().enumerate() {
             self.mirrors_of(p.x, p.z, 0, |m| out.push(self.mirror_water(m, p, i as u32, mp)));
         }
+        // after the images; src is the wall particle's own index
+        for (k, d) in self.wall_particles.iter().enumerate() {
+            out.push(WaterPoint { x: d.x, z: d.z, area: d.area, w: 1.0, n: 1.0, m11: 1.0, m22: 1.0, src: k as u32, mirror: d.mirror, ..Default::default() });
+        }
     }
 
     /// The ghosts of the real soil points, into `out` (cleared first).
@@ -405,6 +477,62 @@ impl Walls {
         out.clear();
         for (i, p) in real.iter().enumerate() {
             self.mirrors_of(p.x, p.z, 1, |m| out.push(self.mirror_soil(m, p, i as u32, mp)));
+        }
+    }
+
+    /// Fields of the wall particles among `ghost` from the real water around
+    /// them (Adami et al. 2012): p_w = Σ_f (p_f + ρ̃_f g (z_f − z_w)) W / Σ_f W,
+    /// the porosity likewise, the density from the Tait equation; at rest with
+    /// the (fixed) body. `sums` is scratch.
+    pub fn wall_particle_fields(&self, real: &[WaterPoint], ghost: &mut [WaterPoint], ww: &crate::neighbours::Neighbours, kernel: &crate::kernel::Wendland2D, mp: &MirrorParams, sums: &mut Vec<[f64; 3]>) {
+        let Some(tait) = mp.tait else { return };
+        if self.wall_particles.is_empty() {
+            return;
+        }
+        sums.clear();
+        sums.resize(ghost.len(), [0.0; 3]);
+        let r2max = kernel.support_sq;
+        for (a, pa) in real.iter().enumerate() {
+            ww.each(a, real, ghost, pa.x, pa.z, r2max, |j, is_ghost, pb, _, dz, r2| {
+                if is_ghost && self.is_wall_particle(pb.mirror) {
+                    let w = kernel.w(r2.sqrt());
+                    let s = &mut sums[j];
+                    s[0] += w;
+                    // dz = z_f − z_w
+                    s[1] += w * (pa.p + pa.rho_i * mp.gravity * dz);
+                    s[2] += w * pa.n;
+                }
+            });
+        }
+        for (g, s) in ghost.iter_mut().zip(sums.iter()) {
+            if !self.is_wall_particle(g.mirror) {
+                continue;
+            }
+            // no water within reach: not in any support either
+            let (p, n) = if s[0] > 0.0 { (s[1] / s[0], s[2] / s[0]) } else { (0.0, 1.0) };
+            let rho_i = tait.density(p);
+            let c = tait.sound_speed(rho_i);
+            let u = self.mirrors[g.mirror as usize].u;
+            (g.vx, g.vz) = (u[0], u[1]);
+            (g.p, g.n, g.rho_i, g.rho, g.c, g.w) = (p, n, rho_i, n * rho_i, c, 1.0);
+            g.m = g.area * g.rho;
+            g.inv_rho = 1.0 / g.rho;
+            g.hyd = rho_i * mp.gravity / (c * c);
+            g.pw = p;
+            g.ap = if p < 0.0 { mp.artificial_pressure * p.abs() } else { 0.0 };
+            (g.m11, g.m12, g.m22) = (1.0, 0.0, 1.0);
+            (g.gx, g.gz) = (0.0, 0.0);
+            (g.g11, g.g12, g.g22) = (0.0, 0.0, 0.0);
+            (g.chi, g.ph, g.k_drag, g.s_real) = (0.0, 0.0, 0.0, 0.0);
+        }
+    }
+
+    /// Restores the positions and areas of the wall particles among `ghost`
+    /// (a state restore rebuilds the ghosts from their records).
+    pub fn place_wall_particles(&self, ghost: &mut [WaterPoint]) {
+        for g in ghost.iter_mut().filter(|g| self.is_wall_particle(g.mirror)) {
+            let d = &self.wall_particles[g.src as usize];
+            (g.x, g.z, g.area) = (d.x, d.z, d.area);
         }
     }
 

@@ -406,7 +406,7 @@ pub fn density_gradient(
         [p.gx, p.gz] = *g;
     });
     ghost.pts.par_iter_mut().with_min_len(2048).for_each(|g| {
-        let [sx, sz] = out[g.src as usize];
+        let [sx, sz] = out.get(g.src as usize).copied().unwrap_or([0.0, 0.0]);
         let q = &mirrors[g.mirror as usize].q;
         (g.gx, g.gz) = (q[0] * sx + q[1] * sz, q[2] * sx + q[3] * sz);
     });

@@ -496,6 +496,13 @@ pub struct BodySection {
     /// frictional contact). The body must be convex.
     #[serde(default)]
     pub ghost_walls: bool,
+    /// Water meets fixed wall particles inside the body (Adami et al. 2012:
+    /// pressure interpolated from the water around each, extrapolated
+    /// hydrostatically) instead of mirror images; soil still gets images.
+    /// For a fixed ghost-walled body in plane strain: mirror images leave a
+    /// convex corner's wedge ill-filled and pump energy into the water there.
+    #[serde(default)]
+    pub water_wall_particles: bool,
     /// Form of the tangential stick force against soil and water: "velocity"
     /// (default, the paper's printed form in leapfrog: the slip stopped
     /// within the kick, blind to other forces) or

@@ -318,6 +318,22 @@ impl Scene {
                 range(&format!("{key}.contact_distance_m"), d0, 0.0, false, 2.0 * s.spacing_m, true)?;
             }
             range(&format!("{key}.contact_damping"), b.contact_damping, 0.0, true, 1.0, false)?;
+            if b.water_wall_particles {
+                let why = if !b.ghost_walls {
+                    Some("needs ghost_walls = true")
+                } else if !matches!(b.motion, MotionSection::Fixed {}) {
+                    Some("needs a fixed body (motion kind = \"fixed\")")
+                } else if s.geometry == Geometry::Axisymmetric {
+                    Some("is for plane strain only")
+                } else if !b.contacts_water {
+                    Some("needs contacts_water = true")
+                } else {
+                    None
+                };
+                if let Some(why) = why {
+                    return Err(SceneError::new(format!("{key}.water_wall_particles"), why));
+                }
+            }
             if b.ghost_walls && !matches!(b.shape, ShapeSection::Spudcan { .. }) {
                 if let ShapeSection::Polygon { points_m } = &b.shape {
                     let p = crate::structures::Polygon::new(points_m, false);

@@ -106,11 +106,19 @@ fn consolidation_for_the_applied_stress_within_5_percent() {
     assert!(ev.errors[1] <= 0.05, "consolidation error for the applied plate stress: {:.4} of q (tolerance 0.05)", ev.errors[1]);
 }
 
+/// U-tube runs to 40 s, shared by the tests below (each runs once per test binary).
+fn utube(dd: f64) -> &'static mudline::verify::Evaluation {
+    static COARSE: OnceLock<mudline::verify::Evaluation> = OnceLock::new();
+    static FINE: OnceLock<mudline::verify::Evaluation> = OnceLock::new();
+    let cell = if dd == 0.2 { &COARSE } else if dd == 0.1 { &FINE } else { panic!("no cached run at Δd = {dd}") };
+    cell.get_or_init(|| run_case("utube", "utube.toml", dd, 40.0).0)
+}
+
 /// U-tube seepage against Darcy over 0–40 s, 0.03 (measured 0.021, worst at
 /// 14.5 s, with the block body's wall particles; 0.062 with its mirror images).
 #[test]
 fn utube_level_difference_follows_darcy() {
-    let (ev, _, _) = run_case("utube", "utube.toml", 0.1, 40.0);
+    let ev = utube(0.1);
     let scene = common::scene("utube.toml");
     let k = scene.soil.as_ref().unwrap().permeability_m_s;
     for &(t, v) in ev.sph[0].points.iter().filter(|(t, _)| (*t % 5.0).abs() < 1e-9) {
@@ -118,6 +126,17 @@ fn utube_level_difference_follows_darcy() {
         eprintln!("U-tube t = {t:5.1} s: δZ/δZ0 = {v:.4}, Darcy {darcy:.4}, difference {:+.4}", v - darcy);
     }
     assert!(ev.errors[0] <= 0.03, "U-tube error {:.4} over 0–40 s (tolerance 0.03): {}", ev.errors[0], ev.note);
+}
+
+/// The U-tube's error over 0–40 s falls as Δd halves from 0.2 to 0.1 m
+/// (measured 0.144 → 0.021, observed order 2.8; 0–200 s in `mudline verify`:
+/// 0.144 / 0.021 / 0.012 at 0.2 / 0.1 / 0.05 m, docs/verification.md).
+#[test]
+fn utube_error_falls_as_spacing_halves() {
+    let (coarse, fine) = (utube(0.2), utube(0.1));
+    let p = mudline::verify::observed_order(coarse.errors[0], fine.errors[0], 0.2, 0.1);
+    eprintln!("U-tube error over 0–40 s {:.4} (Δd = 0.2 m) → {:.4} (Δd = 0.1 m): observed order {p:.2}", coarse.errors[0], fine.errors[0]);
+    assert!(fine.errors[0] < coarse.errors[0], "error did not fall: {:.4} → {:.4}", coarse.errors[0], fine.errors[0]);
 }
 
 /// The pore water's hydrostatic background p̂ stands at the lowest still-water

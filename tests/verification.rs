@@ -189,15 +189,18 @@ fn consolidation_axisymmetric_within_5_percent() {
     assert!(ev.errors[0] <= 0.05, "r–z consolidation error at Δd = 0.5 m: {:.4} of q (tolerance 0.05): {}", ev.errors[0], ev.note);
 }
 
-/// The U-tube scene with equal levels (2.675 m in both arms, the scene's mean).
-fn utube_at_rest() -> String {
+/// The U-tube scene with equal levels (2.675 m in both arms, the scene's mean)
+/// at Δd = 0.1 m.
+fn utube_at_rest() -> mudline::Scene {
     let text = std::fs::read_to_string(common::scene_path("utube.toml")).unwrap();
     let rest = text
         .replace("[1.0, 3.35], [0.0, 3.35]]\nhydrostatic_level_m = 3.35", "[1.0, 2.675], [0.0, 2.675]]\nhydrostatic_level_m = 2.675")
         .replace("hydrostatic_level_m = [[1.5, 3.35], [2.5, 2.0]]", "hydrostatic_level_m = 2.675")
         .replace("[4.0, 2.0], [3.0, 2.0], [3.0, 1.0], [2.5, 1.0]]\nhydrostatic_level_m = 2.0", "[4.0, 2.675], [3.0, 2.675], [3.0, 1.0], [2.5, 1.0]]\nhydrostatic_level_m = 2.675");
     assert_ne!(rest, text);
-    rest
+    let mut scene = mudline::Scene::from_toml(&rest).unwrap();
+    scene.simulation.spacing_m = 0.1;
+    scene
 }
 
 /// Largest move of either arm's level from its start over `seconds`, and the
@@ -226,10 +229,8 @@ fn level_drift(scene: mudline::Scene, seconds: u32) -> (f64, f64) {
 /// 0.03, so the test shows what the wall particles do.
 #[test]
 fn utube_at_rest_keeps_its_levels() {
-    let rest = utube_at_rest();
     let run = |wall_particles: bool| {
-        let mut scene = mudline::Scene::from_toml(&rest).unwrap();
-        scene.simulation.spacing_m = 0.1;
+        let mut scene = utube_at_rest();
         assert!(scene.bodies[0].water_wall_particles);
         scene.bodies[0].water_wall_particles = wall_particles;
         level_drift(scene, 30)
@@ -259,10 +260,8 @@ fn utube_at_rest_keeps_its_levels() {
 /// the step sequence), and this test is about the water's packing.
 #[test]
 fn utube_mirror_images_keep_their_levels_with_packing_relaxation() {
-    let rest = utube_at_rest();
     let drift = |relax: f64| {
-        let mut scene = mudline::Scene::from_toml(&rest).unwrap();
-        scene.simulation.spacing_m = 0.1;
+        let mut scene = utube_at_rest();
         scene.bodies[0].water_wall_particles = false;
         // the relaxation's target is the coverage of the one Δd lattice
         scene.water.as_mut().unwrap().free_water_spacing_ratio = None;
@@ -283,8 +282,7 @@ fn utube_mirror_images_keep_their_levels_with_packing_relaxation() {
 /// about 5 Pa across a support at c = 20 m/s), at rest with the body.
 #[test]
 fn wall_particles_hold_the_hydrostatic_pressure() {
-    let mut scene = mudline::Scene::from_toml(&utube_at_rest()).unwrap();
-    scene.simulation.spacing_m = 0.1;
+    let scene = utube_at_rest();
     let (rho0, c0, g) = {
         let w = scene.water.as_ref().unwrap();
         (w.density_kg_m3, w.sound_speed_m_s, scene.simulation.gravity_m_s2)

@@ -1,14 +1,15 @@
 //! A minimal FMI 2.0 co-simulation master in Rust: unpacks the built
-//! `Spudcan.fmu`, loads `binaries/linux64/Spudcan.so` with libloading (through
-//! the bindgen bindings of `fmi-sys`), and drives it only through the exported
-//! C functions: two instances on two threads, serialize/deserialize, bad calls.
+//! `Spudcan.fmu`, loads `binaries/linux64/Spudcan.so` with libloading (each
+//! function under the standard's function type, `mudline::fmi::fmi2`), and
+//! drives it only through the exported C functions: two instances on two
+//! threads, serialize/deserialize, bad calls.
 //!
 //! Needs the FMU: `cargo run --release -p fmu-build` (the README's test command
 //! builds it first). A stale FMU (GUID differs from this build's table) fails.
 
 #![allow(unsafe_code)]
 
-use fmi_sys::fmi2 as sys;
+use mudline::fmi::fmi2 as sys;
 use mudline::fmi::variables::by_name;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
@@ -55,12 +56,64 @@ fn unpacked() -> &'static Unpacked {
     })
 }
 
-fn library() -> &'static sys::Fmi2Binding {
-    static L: OnceLock<sys::Fmi2Binding> = OnceLock::new();
+/// The function type inside a standard `fmi2…TYPE` (an `Option` of it).
+trait FnType {
+    type F: Copy;
+}
+impl<F: Copy> FnType for Option<F> {
+    type F = F;
+}
+
+/// The FMU's exported functions the tests call, resolved by name.
+macro_rules! binding {
+    ($($f:ident: $t:ident,)*) => {
+        #[allow(non_snake_case)]
+        struct Fmi2Binding {
+            _lib: libloading::Library,
+            $($f: <sys::$t as FnType>::F,)*
+        }
+        #[allow(non_snake_case)]
+        impl Fmi2Binding {
+            /// SAFETY: as `libloading::Library::new`; each symbol is declared with
+            /// the standard's type for its name.
+            unsafe fn new(path: &Path) -> Result<Self, libloading::Error> {
+                let lib = unsafe { libloading::Library::new(path) }?;
+                $(let $f = *unsafe { lib.get::<<sys::$t as FnType>::F>(concat!(stringify!($f), "\0").as_bytes()) }?;)*
+                Ok(Self { _lib: lib, $($f,)* })
+            }
+        }
+    };
+}
+binding! {
+    fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE,
+    fmi2DoStep: fmi2DoStepTYPE,
+    fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE,
+    fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE,
+    fmi2FreeFMUstate: fmi2FreeFMUstateTYPE,
+    fmi2FreeInstance: fmi2FreeInstanceTYPE,
+    fmi2GetBoolean: fmi2GetBooleanTYPE,
+    fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE,
+    fmi2GetFMUstate: fmi2GetFMUstateTYPE,
+    fmi2GetInteger: fmi2GetIntegerTYPE,
+    fmi2GetReal: fmi2GetRealTYPE,
+    fmi2GetString: fmi2GetStringTYPE,
+    fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE,
+    fmi2GetVersion: fmi2GetVersionTYPE,
+    fmi2Instantiate: fmi2InstantiateTYPE,
+    fmi2Reset: fmi2ResetTYPE,
+    fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE,
+    fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE,
+    fmi2SetFMUstate: fmi2SetFMUstateTYPE,
+    fmi2SetReal: fmi2SetRealTYPE,
+    fmi2SetupExperiment: fmi2SetupExperimentTYPE,
+}
+
+fn library() -> &'static Fmi2Binding {
+    static L: OnceLock<Fmi2Binding> = OnceLock::new();
     L.get_or_init(|| {
         let so = unpacked().dir.join("binaries/linux64/Spudcan.so");
         // SAFETY: loading the FMU's shared library; its initialisers are Rust's, with no side effects.
-        unsafe { sys::Fmi2Binding::new(&so) }.unwrap_or_else(|e| panic!("{}: {e}", so.display()))
+        unsafe { Fmi2Binding::new(&so) }.unwrap_or_else(|e| panic!("{}: {e}", so.display()))
     })
 }
 
@@ -88,7 +141,7 @@ unsafe extern "C" fn logger(
 
 /// One instance, driven only through the C API.
 struct Slave {
-    lib: &'static sys::Fmi2Binding,
+    lib: &'static Fmi2Binding,
     c: sys::fmi2Component,
     log: Arc<Log>,
     _callbacks: Box<sys::fmi2CallbackFunctions>,
@@ -126,7 +179,7 @@ impl Slave {
         let g = CString::new(guid).unwrap();
         let r = resource_uri();
         // SAFETY: valid C strings and callbacks that outlive the instance (kept in Slave).
-        let c = unsafe { lib.fmi2Instantiate(n.as_ptr(), kind, g.as_ptr(), r.as_ptr(), &*callbacks, 0, 0) };
+        let c = unsafe { (lib.fmi2Instantiate)(n.as_ptr(), kind, g.as_ptr(), r.as_ptr(), &*callbacks, 0, 0) };
         if c.is_null() {
             return Err(log.lock().unwrap().clone());
         }
@@ -144,14 +197,14 @@ impl Slave {
     fn set_real(&self, name: &str, x: f64) -> sys::fmi2Status {
         let vr = [by_name(name).unwrap().vr];
         // SAFETY: one reference, one value.
-        unsafe { self.lib.fmi2SetReal(self.c, vr.as_ptr(), 1, [x].as_ptr()) }
+        unsafe { (self.lib.fmi2SetReal)(self.c, vr.as_ptr(), 1, [x].as_ptr()) }
     }
 
     fn get_reals(&self, names: &[&str]) -> Vec<f64> {
         let vrs: Vec<u32> = names.iter().map(|n| by_name(n).unwrap().vr).collect();
         let mut out = vec![f64::NAN; vrs.len()];
         // SAFETY: arrays of equal length.
-        let s = unsafe { self.lib.fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let s = unsafe { (self.lib.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         assert_eq!(s, OK, "fmi2GetReal: {:#?}", self.messages());
         out
     }
@@ -160,16 +213,16 @@ impl Slave {
     fn init(&mut self, spacing: f64) -> sys::fmi2Status {
         // SAFETY: plain calls on a live instance.
         unsafe {
-            assert_eq!(self.lib.fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!((self.lib.fmi2SetupExperiment)(self.c, 0, 0.0, 0.0, 0, 0.0), OK);
             assert_eq!(self.set_real("spacing", spacing), OK);
-            assert_eq!(self.lib.fmi2EnterInitializationMode(self.c), OK);
-            self.lib.fmi2ExitInitializationMode(self.c)
+            assert_eq!((self.lib.fmi2EnterInitializationMode)(self.c), OK);
+            (self.lib.fmi2ExitInitializationMode)(self.c)
         }
     }
 
     fn step(&mut self, h: f64) -> sys::fmi2Status {
         // SAFETY: plain call on a live instance.
-        let s = unsafe { self.lib.fmi2DoStep(self.c, self.time, h, 1) };
+        let s = unsafe { (self.lib.fmi2DoStep)(self.c, self.time, h, 1) };
         if s == OK {
             self.time += h;
         }
@@ -189,7 +242,7 @@ impl Slave {
     fn get_state(&self) -> sys::fmi2FMUstate {
         let mut st: sys::fmi2FMUstate = null_mut();
         // SAFETY: out-pointer to a NULL state: the FMU allocates.
-        assert_eq!(unsafe { self.lib.fmi2GetFMUstate(self.c, &mut st) }, OK);
+        assert_eq!(unsafe { (self.lib.fmi2GetFMUstate)(self.c, &mut st) }, OK);
         st
     }
 
@@ -197,16 +250,16 @@ impl Slave {
         let mut size = 0usize;
         // SAFETY: st came from this FMU; the buffer has the size it asked for.
         unsafe {
-            assert_eq!(self.lib.fmi2SerializedFMUstateSize(self.c, st, &mut size), OK);
+            assert_eq!((self.lib.fmi2SerializedFMUstateSize)(self.c, st, &mut size), OK);
             let mut buf = vec![0u8; size];
-            assert_eq!(self.lib.fmi2SerializeFMUstate(self.c, st, buf.as_mut_ptr() as *mut sys::fmi2Byte, size), OK);
+            assert_eq!((self.lib.fmi2SerializeFMUstate)(self.c, st, buf.as_mut_ptr() as *mut sys::fmi2Byte, size), OK);
             buf
         }
     }
 
     fn free_state(&self, mut st: sys::fmi2FMUstate) {
         // SAFETY: st came from this FMU and is freed once.
-        assert_eq!(unsafe { self.lib.fmi2FreeFMUstate(self.c, &mut st) }, OK);
+        assert_eq!(unsafe { (self.lib.fmi2FreeFMUstate)(self.c, &mut st) }, OK);
         assert!(st.is_null());
     }
 }
@@ -214,7 +267,7 @@ impl Slave {
 impl Drop for Slave {
     fn drop(&mut self) {
         // SAFETY: the instance is freed once, here.
-        unsafe { self.lib.fmi2FreeInstance(self.c) };
+        unsafe { (self.lib.fmi2FreeInstance)(self.c) };
     }
 }
 
@@ -270,8 +323,8 @@ fn version_and_platform() {
     let lib = library();
     // SAFETY: the functions return static NUL-terminated strings.
     unsafe {
-        assert_eq!(CStr::from_ptr(lib.fmi2GetVersion()).to_str().unwrap(), "2.0");
-        assert_eq!(CStr::from_ptr(lib.fmi2GetTypesPlatform()).to_str().unwrap(), "default");
+        assert_eq!(CStr::from_ptr((lib.fmi2GetVersion)()).to_str().unwrap(), "2.0");
+        assert_eq!(CStr::from_ptr((lib.fmi2GetTypesPlatform)()).to_str().unwrap(), "default");
     }
 }
 
@@ -291,11 +344,11 @@ fn null_callbacks_and_null_logger_are_handled() {
     let r = resource_uri();
     // SAFETY: valid strings; NULL callbacks (no logger at all), then a struct with a NULL logger.
     unsafe {
-        let c = lib.fmi2Instantiate(n.as_ptr(), sys::fmi2Type_fmi2CoSimulation, g.as_ptr(), r.as_ptr(), null(), 0, 1);
+        let c = (lib.fmi2Instantiate)(n.as_ptr(), sys::fmi2Type_fmi2CoSimulation, g.as_ptr(), r.as_ptr(), null(), 0, 1);
         assert!(!c.is_null());
         // an error with nobody to tell: still just a status
-        assert_eq!(lib.fmi2DoStep(c, 0.0, 0.1, 0), ERROR);
-        lib.fmi2FreeInstance(c);
+        assert_eq!((lib.fmi2DoStep)(c, 0.0, 0.1, 0), ERROR);
+        (lib.fmi2FreeInstance)(c);
         let cb = sys::fmi2CallbackFunctions {
             logger: None,
             allocateMemory: None,
@@ -303,13 +356,13 @@ fn null_callbacks_and_null_logger_are_handled() {
             stepFinished: None,
             componentEnvironment: null_mut(),
         };
-        let c = lib.fmi2Instantiate(n.as_ptr(), sys::fmi2Type_fmi2CoSimulation, g.as_ptr(), r.as_ptr(), &cb, 0, 1);
+        let c = (lib.fmi2Instantiate)(n.as_ptr(), sys::fmi2Type_fmi2CoSimulation, g.as_ptr(), r.as_ptr(), &cb, 0, 1);
         assert!(!c.is_null());
-        assert_eq!(lib.fmi2EnterInitializationMode(c), OK);
-        lib.fmi2FreeInstance(c);
+        assert_eq!((lib.fmi2EnterInitializationMode)(c), OK);
+        (lib.fmi2FreeInstance)(c);
         // NULL instance pointers
-        assert_eq!(lib.fmi2DoStep(null_mut(), 0.0, 0.1, 0), ERROR);
-        lib.fmi2FreeInstance(null_mut());
+        assert_eq!((lib.fmi2DoStep)(null_mut(), 0.0, 0.1, 0), ERROR);
+        (lib.fmi2FreeInstance)(null_mut());
     }
 }
 
@@ -319,22 +372,22 @@ fn bad_arguments_are_errors_not_crashes() {
     // SAFETY: deliberately NULL arrays with nvr > 0, and NULL state pointers.
     unsafe {
         let vr = [by_name("spacing").unwrap().vr];
-        assert_eq!(s.lib.fmi2SetReal(s.c, vr.as_ptr(), 1, null()), ERROR);
+        assert_eq!((s.lib.fmi2SetReal)(s.c, vr.as_ptr(), 1, null()), ERROR);
         assert!(s.logged("argument value[] must not be NULL"), "{:#?}", s.messages());
-        assert_eq!(s.lib.fmi2Reset(s.c), OK);
-        assert_eq!(s.lib.fmi2GetReal(s.c, null(), 3, [0.0; 3].as_mut_ptr()), ERROR); // also: wrong state
-        assert_eq!(s.lib.fmi2Reset(s.c), OK);
+        assert_eq!((s.lib.fmi2Reset)(s.c), OK);
+        assert_eq!((s.lib.fmi2GetReal)(s.c, null(), 3, [0.0; 3].as_mut_ptr()), ERROR); // also: wrong state
+        assert_eq!((s.lib.fmi2Reset)(s.c), OK);
         let mut st: sys::fmi2FMUstate = null_mut();
-        assert_eq!(s.lib.fmi2FreeFMUstate(s.c, &mut st), OK, "freeing a NULL state is a no-op");
-        assert_eq!(s.lib.fmi2FreeFMUstate(s.c, null_mut()), OK);
-        assert_eq!(s.lib.fmi2SetFMUstate(s.c, null_mut()), ERROR);
-        assert_eq!(s.lib.fmi2Reset(s.c), OK);
+        assert_eq!((s.lib.fmi2FreeFMUstate)(s.c, &mut st), OK, "freeing a NULL state is a no-op");
+        assert_eq!((s.lib.fmi2FreeFMUstate)(s.c, null_mut()), OK);
+        assert_eq!((s.lib.fmi2SetFMUstate)(s.c, null_mut()), ERROR);
+        assert_eq!((s.lib.fmi2Reset)(s.c), OK);
         let unknown = [9999u32];
-        assert_eq!(s.lib.fmi2SetReal(s.c, unknown.as_ptr(), 1, [1.0].as_ptr()), ERROR);
+        assert_eq!((s.lib.fmi2SetReal)(s.c, unknown.as_ptr(), 1, [1.0].as_ptr()), ERROR);
         assert!(s.logged("value reference 9999 is not a variable of this FMU"), "{:#?}", s.messages());
-        assert_eq!(s.lib.fmi2Reset(s.c), OK);
+        assert_eq!((s.lib.fmi2Reset)(s.c), OK);
         assert_eq!(s.init(SPACING), OK);
-        assert_eq!(s.lib.fmi2GetDirectionalDerivative(s.c, null(), 0, null(), 0, null(), null_mut()), ERROR);
+        assert_eq!((s.lib.fmi2GetDirectionalDerivative)(s.c, null(), 0, null(), 0, null(), null_mut()), ERROR);
         assert!(s.logged("providesDirectionalDerivative = false"), "{:#?}", s.messages());
     }
 }
@@ -362,10 +415,10 @@ fn get_string_and_boolean() {
     let mut n = [0 as sys::fmi2Integer];
     // SAFETY: arrays of length one; the returned string is read before the next call.
     unsafe {
-        assert_eq!(s.lib.fmi2GetString(s.c, vr.as_ptr(), 1, p.as_mut_ptr()), OK);
+        assert_eq!((s.lib.fmi2GetString)(s.c, vr.as_ptr(), 1, p.as_mut_ptr()), OK);
         assert_eq!(CStr::from_ptr(p[0]).to_str().unwrap(), "sand");
-        assert_eq!(s.lib.fmi2GetBoolean(s.c, bvr.as_ptr(), 1, b.as_mut_ptr()), OK);
-        assert_eq!(s.lib.fmi2GetInteger(s.c, ivr.as_ptr(), 1, n.as_mut_ptr()), OK);
+        assert_eq!((s.lib.fmi2GetBoolean)(s.c, bvr.as_ptr(), 1, b.as_mut_ptr()), OK);
+        assert_eq!((s.lib.fmi2GetInteger)(s.c, ivr.as_ptr(), 1, n.as_mut_ptr()), OK);
     }
     assert_eq!(b[0], 0);
     assert!(n[0] > 1000, "particle_count = {}", n[0]);
@@ -418,8 +471,8 @@ fn serialized_state_round_trips_through_bytes() {
     let mut restored: sys::fmi2FMUstate = null_mut();
     // SAFETY: the bytes and their length; out-pointer to a NULL state.
     unsafe {
-        assert_eq!(s.lib.fmi2DeSerializeFMUstate(s.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len(), &mut restored), OK);
-        assert_eq!(s.lib.fmi2SetFMUstate(s.c, restored), OK);
+        assert_eq!((s.lib.fmi2DeSerializeFMUstate)(s.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len(), &mut restored), OK);
+        assert_eq!((s.lib.fmi2SetFMUstate)(s.c, restored), OK);
     }
     s.time = t_saved;
     let again = s.run(3, H);
@@ -435,8 +488,8 @@ fn serialized_state_round_trips_through_bytes() {
         let mut st: sys::fmi2FMUstate = null_mut();
         // SAFETY: as above.
         unsafe {
-            assert_eq!(t.lib.fmi2DeSerializeFMUstate(t.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len(), &mut st), OK);
-            assert_eq!(t.lib.fmi2SetFMUstate(t.c, st), OK);
+            assert_eq!((t.lib.fmi2DeSerializeFMUstate)(t.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len(), &mut st), OK);
+            assert_eq!((t.lib.fmi2SetFMUstate)(t.c, st), OK);
         }
         t.time = t_saved;
         let rows = t.run(3, H);
@@ -444,7 +497,7 @@ fn serialized_state_round_trips_through_bytes() {
         // a truncated buffer is refused with a message
         let mut bad: sys::fmi2FMUstate = null_mut();
         // SAFETY: a shorter length than the buffer holds.
-        let r = unsafe { t.lib.fmi2DeSerializeFMUstate(t.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len() / 2, &mut bad) };
+        let r = unsafe { (t.lib.fmi2DeSerializeFMUstate)(t.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len() / 2, &mut bad) };
         assert_eq!(r, ERROR);
         assert!(bad.is_null());
         assert!(t.logged("fmi2DeSerializeFMUstate"), "{:#?}", t.messages());

@@ -86,9 +86,11 @@ fn run(args: Args) -> Result<(), String> {
     let target = if target.is_absolute() { target } else { root.join(target) };
     if !args.no_build {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        eprintln!("fmu-build: cargo build --release --lib -p mudline");
+        // with fmu-build selected too, features unify as in `cargo run -p
+        // fmu-build`, so the library built for it is reused, not rebuilt
+        eprintln!("fmu-build: cargo build --release --lib -p mudline -p fmu-build");
         let status = Command::new(cargo)
-            .args(["build", "--release", "--lib", "-p", "mudline"])
+            .args(["build", "--release", "--lib", "-p", "mudline", "-p", "fmu-build"])
             .current_dir(&root)
             .status()
             .map_err(|e| format!("cannot run cargo: {e}"))?;

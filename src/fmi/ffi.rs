@@ -6,7 +6,8 @@
 //! arrays into slices once, and hands them to the safe
 //! [`Instance`](super::instance::Instance) through [`with_instance`], which
 //! checks the call against the state machine. Signatures are checked at
-//! compile time against the standard's function types from `fmi-sys`.
+//! compile time against the standard's function types ([`super::fmi2`], and
+//! with the `check-fmi-sys` feature also against `fmi-sys`).
 
 #![allow(unsafe_code)]
 #![allow(non_snake_case)]
@@ -14,7 +15,7 @@
 
 use super::instance::{variable_name, FmuState, Instance, InstantiateArgs, Message};
 use super::machine::{Call, Status};
-use fmi_sys::fmi2 as sys;
+use super::fmi2 as sys;
 use std::borrow::Cow;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -209,40 +210,73 @@ fn names(vrs: Option<&[u32]>) -> String {
 
 // ---- compile-time signature checks against the standard's types ----------
 
-const _: sys::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
-const _: sys::fmi2GetVersionTYPE = Some(fmi2GetVersion);
-const _: sys::fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
+/// Each exported function, assigned to the standard's function type `$t::<name>TYPE`.
+macro_rules! check_signatures {
+    ($t:path) => {
+        const _: () = {
+            use $t as t;
+            let _: t::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
+            let _: t::fmi2GetVersionTYPE = Some(fmi2GetVersion);
+            let _: t::fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
+            let _: t::fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
+            let _: t::fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
+            let _: t::fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
+            let _: t::fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
+            let _: t::fmi2TerminateTYPE = Some(fmi2Terminate);
+            let _: t::fmi2ResetTYPE = Some(fmi2Reset);
+            let _: t::fmi2GetRealTYPE = Some(fmi2GetReal);
+            let _: t::fmi2GetIntegerTYPE = Some(fmi2GetInteger);
+            let _: t::fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
+            let _: t::fmi2GetStringTYPE = Some(fmi2GetString);
+            let _: t::fmi2SetRealTYPE = Some(fmi2SetReal);
+            let _: t::fmi2SetIntegerTYPE = Some(fmi2SetInteger);
+            let _: t::fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
+            let _: t::fmi2SetStringTYPE = Some(fmi2SetString);
+            let _: t::fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
+            let _: t::fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
+            let _: t::fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
+            let _: t::fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
+            let _: t::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
+            let _: t::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
+            let _: t::fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
+            let _: t::fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
+            let _: t::fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
+            let _: t::fmi2DoStepTYPE = Some(fmi2DoStep);
+            let _: t::fmi2CancelStepTYPE = Some(fmi2CancelStep);
+            let _: t::fmi2GetStatusTYPE = Some(fmi2GetStatus);
+            let _: t::fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
+            let _: t::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
+            let _: t::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
+            let _: t::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+        };
+    };
+}
+check_signatures!(super::fmi2);
 const _: sys::fmi2InstantiateTYPE = Some(fmi2Instantiate);
-const _: sys::fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
-const _: sys::fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
-const _: sys::fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
-const _: sys::fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
-const _: sys::fmi2TerminateTYPE = Some(fmi2Terminate);
-const _: sys::fmi2ResetTYPE = Some(fmi2Reset);
-const _: sys::fmi2GetRealTYPE = Some(fmi2GetReal);
-const _: sys::fmi2GetIntegerTYPE = Some(fmi2GetInteger);
-const _: sys::fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
-const _: sys::fmi2GetStringTYPE = Some(fmi2GetString);
-const _: sys::fmi2SetRealTYPE = Some(fmi2SetReal);
-const _: sys::fmi2SetIntegerTYPE = Some(fmi2SetInteger);
-const _: sys::fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
-const _: sys::fmi2SetStringTYPE = Some(fmi2SetString);
-const _: sys::fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
-const _: sys::fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
-const _: sys::fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
-const _: sys::fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
-const _: sys::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
-const _: sys::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
-const _: sys::fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
-const _: sys::fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
-const _: sys::fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
-const _: sys::fmi2DoStepTYPE = Some(fmi2DoStep);
-const _: sys::fmi2CancelStepTYPE = Some(fmi2CancelStep);
-const _: sys::fmi2GetStatusTYPE = Some(fmi2GetStatus);
-const _: sys::fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
-const _: sys::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
-const _: sys::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
-const _: sys::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+#[cfg(feature = "check-fmi-sys")]
+check_signatures!(fmi_sys::fmi2);
+// fmi2Instantiate's callback struct is a type of each crate: same layout and constants.
+#[cfg(feature = "check-fmi-sys")]
+const _: () = {
+    use fmi_sys::fmi2 as f;
+    use std::mem::{align_of, offset_of, size_of};
+    type Ours = sys::fmi2CallbackFunctions;
+    type Theirs = f::fmi2CallbackFunctions;
+    assert!(size_of::<Ours>() == size_of::<Theirs>() && align_of::<Ours>() == align_of::<Theirs>());
+    assert!(offset_of!(Ours, logger) == offset_of!(Theirs, logger));
+    assert!(offset_of!(Ours, allocateMemory) == offset_of!(Theirs, allocateMemory));
+    assert!(offset_of!(Ours, freeMemory) == offset_of!(Theirs, freeMemory));
+    assert!(offset_of!(Ours, stepFinished) == offset_of!(Theirs, stepFinished));
+    assert!(offset_of!(Ours, componentEnvironment) == offset_of!(Theirs, componentEnvironment));
+    let _: f::fmi2CallbackLogger = None::<unsafe extern "C" fn(sys::fmi2ComponentEnvironment, sys::fmi2String, sys::fmi2Status, sys::fmi2String, sys::fmi2String, ...)>;
+    assert!(sys::fmi2Status_fmi2OK == f::fmi2Status_fmi2OK && sys::fmi2Status_fmi2Warning == f::fmi2Status_fmi2Warning);
+    assert!(sys::fmi2Status_fmi2Discard == f::fmi2Status_fmi2Discard && sys::fmi2Status_fmi2Error == f::fmi2Status_fmi2Error);
+    assert!(sys::fmi2Status_fmi2Fatal == f::fmi2Status_fmi2Fatal && sys::fmi2Status_fmi2Pending == f::fmi2Status_fmi2Pending);
+    assert!(sys::fmi2Type_fmi2CoSimulation == f::fmi2Type_fmi2CoSimulation);
+    assert!(sys::fmi2StatusKind_fmi2LastSuccessfulTime == f::fmi2StatusKind_fmi2LastSuccessfulTime);
+    assert!(sys::fmi2StatusKind_fmi2Terminated == f::fmi2StatusKind_fmi2Terminated);
+    assert!(sys::fmi2True == f::fmi2True && sys::fmi2False == f::fmi2False);
+};
 
 // ---- common functions -------------------------------------------------------
 

@@ -25,6 +25,7 @@ pub mod uri;
 pub mod variables;
 
 mod ffi;
+pub mod fmi2;
 
 /// `modelIdentifier`: the binary is `binaries/<platform>/Spudcan.so`.
 pub const MODEL_IDENTIFIER: &str = "Spudcan";

@@ -3,7 +3,8 @@
 //!
 //! Text needs a font: DejaVu Sans is loaded at run time from
 //! `/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf` (Debian package
-//! `fonts-dejavu-core`), or from the file named by `MUDLINE_FONT`, and
+//! `fonts-dejavu-core`), or from the file named by `MUDLINE_FONT` (the
+//! scripts set it to matplotlib's copy when the system has none), and
 //! registered with plotters' `ab_glyph` renderer.
 
 use super::{Case, RunResult};

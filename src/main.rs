@@ -31,6 +31,11 @@ enum Command {
         /// Write no snapshots, whatever the scene says.
         #[arg(long)]
         no_snapshots: bool,
+        /// Override the soil's drainage model: coupled (water particles in the
+        /// pores, filled to water.reference_level_m if the scene has no water
+        /// regions), drained or undrained (still pore water, no water particles).
+        #[arg(long, value_enum)]
+        drainage: Option<DrainageArg>,
     },
     /// Run the verification cases at several resolutions: DIR/verify.md, verify.csv, one PNG per case.
     Verify {
@@ -80,7 +85,9 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, spacing, end_time, no_snapshots } => run(&scene, &out, spacing, end_time, !no_snapshots),
+        Command::Run { scene, out, spacing, end_time, no_snapshots, drainage } => {
+            run(&scene, &out, spacing, end_time, !no_snapshots, drainage.map(Into::into))
+        }
         Command::Verify { quick, out, scenes, case, min_spacing } => verify(quick, &out, scenes, case, min_spacing),
         Command::Iso { scene, to } => iso(&scene, to),
         Command::Bench { scene, spacing, steps, warmup, threads } => bench(scene, spacing, steps, warmup, threads),
@@ -103,8 +110,36 @@ fn progress_bar(total: u64, template: &str) -> ProgressBar {
     bar
 }
 
-fn run(scene: &Path, out: &Path, spacing: Option<f64>, end_time: Option<f64>, snapshots: bool) -> Result<ExitCode, Box<dyn std::error::Error>> {
+/// `--drainage` values.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum DrainageArg {
+    Coupled,
+    Drained,
+    Undrained,
+}
+
+impl From<DrainageArg> for mudline::scene::Drainage {
+    fn from(d: DrainageArg) -> Self {
+        match d {
+            DrainageArg::Coupled => Self::Coupled,
+            DrainageArg::Drained => Self::Drained,
+            DrainageArg::Undrained => Self::Undrained,
+        }
+    }
+}
+
+fn run(
+    scene: &Path,
+    out: &Path,
+    spacing: Option<f64>,
+    end_time: Option<f64>,
+    snapshots: bool,
+    drainage: Option<mudline::scene::Drainage>,
+) -> Result<ExitCode, Box<dyn std::error::Error>> {
     let mut sc = mudline::Scene::from_file(scene)?;
+    if let Some(d) = drainage {
+        sc.set_drainage(d).map_err(|e| e.in_file(scene))?;
+    }
     if let Some(dd) = spacing {
         sc.simulation.spacing_m = dd;
     }

@@ -72,6 +72,10 @@ pub struct Soil {
     pub cohesion: Vec<f64>,
     /// Accumulated equivalent plastic strain [-].
     pub plastic_strain: Vec<f64>,
+    /// Undrained soil: excess pore pressure over still water [Pa] (empty in
+    /// the other drainage models).
+    #[serde(default)]
+    pub excess_pore_pressure: Vec<f64>,
     // rates of the current step
     pub ax: Vec<f64>,
     pub az: Vec<f64>,
@@ -161,6 +165,9 @@ impl Soil {
     pub fn reorder(&mut self, idx: &crate::grid::CellIndex, s: &mut Vec<f64>, u: &mut Vec<u32>) {
         permute_fields!(self, idx, s, u; x, z, vx, vz, mass, porosity, sxx, szz, sxz, shh, youngs, cohesion,
             plastic_strain);
+        if !self.excess_pore_pressure.is_empty() {
+            idx.permute(&mut self.excess_pore_pressure, s);
+        }
         idx.permute(&mut self.kgc, &mut Vec::new());
         self.resize_derived();
     }
@@ -200,6 +207,7 @@ impl Soil {
             youngs,
             cohesion,
             plastic_strain,
+            excess_pore_pressure,
             ax,
             az,
             dn,
@@ -212,8 +220,8 @@ impl Soil {
             drag_total,
         } = self;
         let f64s = [
-            x, z, vx, vz, mass, porosity, sxx, szz, sxz, shh, youngs, cohesion, plastic_strain, ax, az, dn, dsxx, dszz, dsxz,
-            dshh, lambda_dot, water_sum, drag_total,
+            x, z, vx, vz, mass, porosity, sxx, szz, sxz, shh, youngs, cohesion, plastic_strain, excess_pore_pressure, ax, az, dn,
+            dsxx, dszz, dsxz, dshh, lambda_dot, water_sum, drag_total,
         ];
         f64s.iter().map(|v| v.capacity() * 8).sum::<usize>() + kgc.capacity() * 24 + id.capacity() * 4
     }

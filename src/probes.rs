@@ -119,10 +119,46 @@ pub fn surface_level(sim: &Simulation, x: f64) -> f64 {
     }
 }
 
-/// Largest excess pore pressure over all water particles [Pa].
+/// Largest excess pore pressure over all water particles and, in undrained
+/// soil, over the soil particles [Pa].
 pub fn max_excess_pore_pressure(sim: &Simulation) -> f64 {
-    let Some(w) = &sim.state.water else { return f64::NAN };
-    (0..w.len()).map(|a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).fold(f64::NEG_INFINITY, f64::max)
+    let water = sim.state.water.as_ref().map(|w| (0..w.len()).map(|a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).fold(f64::NEG_INFINITY, f64::max));
+    let soil = sim.state.soil.as_ref().map(|s| s.excess_pore_pressure.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+    match (water, soil) {
+        (Some(w), Some(s)) if s.is_finite() => w.max(s),
+        (_, Some(s)) if s.is_finite() => s,
+        (Some(w), _) => w,
+        _ => f64::NAN,
+    }
+}
+
+/// Pore pressure and excess pore pressure at (x, z) [Pa]: in drained and
+/// undrained soil (soil within the kernel support), the still water's
+/// pressure plus the soil's excess (Shepard mean; 0 when drained); elsewhere
+/// the Shepard mean over the water within the support; where there is none
+/// either, the still water's hydrostatic pressure and no excess. So the value
+/// is always finite in a scene with water.
+pub fn pore_pressure_at(sim: &Simulation, x: f64, z: f64) -> (f64, f64) {
+    let hyd = hydrostatic_pa(sim, z);
+    if let (Some(sp), Some(s)) = (&sim.cfg.soil, &sim.state.soil) {
+        if sp.drainage.single_phase() {
+            let pe = if s.excess_pore_pressure.is_empty() { soil_at(sim, x, z, |_| 0.0) } else { soil_at(sim, x, z, |i| s.excess_pore_pressure[i]) };
+            if pe.is_finite() {
+                return (hyd + pe, pe);
+            }
+        }
+    }
+    if let Some(w) = &sim.state.water {
+        let p = water_at(sim, x, z, |a| w.pressure[a]);
+        if p.is_finite() {
+            return (p, water_at(sim, x, z, |a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])));
+        }
+    }
+    if sim.cfg.water.is_some() {
+        (hyd, 0.0)
+    } else {
+        (f64::NAN, f64::NAN)
+    }
 }
 
 fn stress_measure(sim: &Simulation, i: usize, m: StressMeasure) -> f64 {
@@ -152,14 +188,8 @@ pub fn spudcan(sim: &Simulation, body: usize, q: SpudcanQuantity) -> f64 {
         SpudcanQuantity::PenetrationOverDiameter => (mudline - (tip + dims.underside_height_m)) / dims.diameter_m,
         SpudcanQuantity::ResistanceForce => b.mean_force_n()[1],
         SpudcanQuantity::Resistance => b.mean_force_n()[1] / (std::f64::consts::PI * 0.25 * dims.diameter_m * dims.diameter_m),
-        SpudcanQuantity::PorePressureBase => {
-            let w = sim.state.water.as_ref();
-            water_at(sim, base.0, base.1, |a| w.map(|w| w.pressure[a]).unwrap_or(f64::NAN))
-        }
-        SpudcanQuantity::ExcessPorePressureBase => {
-            let w = sim.state.water.as_ref();
-            water_at(sim, base.0, base.1, |a| w.map(|w| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).unwrap_or(f64::NAN))
-        }
+        SpudcanQuantity::PorePressureBase => pore_pressure_at(sim, base.0, base.1).0,
+        SpudcanQuantity::ExcessPorePressureBase => pore_pressure_at(sim, base.0, base.1).1,
         SpudcanQuantity::Velocity => -b.velocity_m_s[1],
     }
 }
@@ -167,14 +197,8 @@ pub fn spudcan(sim: &Simulation, body: usize, q: SpudcanQuantity) -> f64 {
 pub fn value(sim: &Simulation, kind: &ProbeKind) -> f64 {
     let body_index = |name: &str| sim.state.bodies.iter().position(|b| b.name == name);
     match kind {
-        ProbeKind::PorePressure { x_m, z_m } => {
-            let w = sim.state.water.as_ref();
-            water_at(sim, *x_m, *z_m, |a| w.map(|w| w.pressure[a]).unwrap_or(f64::NAN))
-        }
-        ProbeKind::ExcessPorePressure { x_m, z_m } => {
-            let w = sim.state.water.as_ref();
-            water_at(sim, *x_m, *z_m, |a| w.map(|w| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).unwrap_or(f64::NAN))
-        }
+        ProbeKind::PorePressure { x_m, z_m } => pore_pressure_at(sim, *x_m, *z_m).0,
+        ProbeKind::ExcessPorePressure { x_m, z_m } => pore_pressure_at(sim, *x_m, *z_m).1,
         ProbeKind::EffectiveStress { x_m, z_m, measure } => soil_at(sim, *x_m, *z_m, |i| stress_measure(sim, i, *measure)),
         ProbeKind::Velocity { x_m, z_m, phase, component } => match phase {
             Phase::Water => {

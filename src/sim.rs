@@ -258,6 +258,15 @@ impl Simulation {
             permeability: so.permeability_m_s,
             av_alpha: so.artificial_viscosity,
             av_beta: so.artificial_viscosity_beta,
+            drainage: so.drainage,
+            still_water: scene.water.as_ref().filter(|_| so.drainage.single_phase()).map(|w| w.still_water(s.gravity_m_s2)),
+            pore_bulk_modulus: match so.drainage {
+                crate::scene::Drainage::Undrained => so.pore_fluid_bulk_modulus_pa.unwrap_or_else(|| {
+                    let w = scene.water.as_ref().expect("validated: undrained soil without its Kf has a [water] section");
+                    w.density_kg_m3 * w.sound_speed_m_s * w.sound_speed_m_s
+                }),
+                _ => 0.0,
+            },
         });
         let mirror = MirrorParams {
             tait: water.map(|w| w.tait),
@@ -280,14 +289,14 @@ impl Simulation {
             max_steps: s.max_steps,
             skin_m: skin,
             drag_refine: match (&scene.soil, &scene.water) {
-                (Some(so), Some(_)) if so.drag_iterations > 0 => {
+                (Some(so), Some(_)) if so.drag_iterations > 0 && !so.drainage.single_phase() => {
                     Some((so.drag_tolerance * so.permeability_m_s, so.drag_iterations as usize))
                 }
                 _ => None,
             },
             drag_velocity: scene.soil.as_ref().map(|so| so.drag_velocity).unwrap_or_default(),
             drag_substeps: match (&scene.soil, &scene.water) {
-                (Some(so), Some(_)) => so.drag_substeps as usize,
+                (Some(so), Some(_)) if !so.drainage.single_phase() => so.drag_substeps as usize,
                 _ => 1,
             },
             pair_cache: scene.soil.is_none(),
@@ -603,12 +612,22 @@ impl Simulation {
         if let (Some(s), Some(sp), Some(pts)) = (&self.state.soil, &self.cfg.soil, &mut self.work.soil_pts) {
             let rho_s = sp.grain_density;
             let poisson = sp.dp.poisson;
+            let sp = *sp;
             pts.pts.clear();
             pts.pts.par_extend((0..s.len()).into_par_iter().with_min_len(512).map(|i| {
                 let n = s.porosity[i];
                 let rho = (1.0 - n) * rho_s;
                 let wr = ctx.ring(s.x[i]);
                 let (g, k) = moduli(s.youngs[i], poisson);
+                // undrained soil carries total stress σ' − p_e I and is stiffened by
+                // Kf/n; drained and undrained soil move with their pore water
+                let (sigma_xx, sigma_zz, c) = if sp.drainage.single_phase() {
+                    let pe = s.excess_pore_pressure.get(i).copied().unwrap_or(0.0);
+                    let (saturated, _) = sp.mixture(n, s.z[i]);
+                    (s.sxx[i] - pe, s.szz[i] - pe, ((k + 4.0 * g / 3.0 + sp.pore_bulk_modulus / n) / (rho * saturated)).sqrt())
+                } else {
+                    (s.sxx[i], s.szz[i], ((k + 4.0 * g / 3.0) / rho).sqrt())
+                };
                 SoilPoint {
                     x: s.x[i],
                     z: s.z[i],
@@ -618,11 +637,11 @@ impl Simulation {
                     rho,
                     n,
                     w: wr,
-                    txx: wr * s.sxx[i],
-                    tzz: wr * s.szz[i],
+                    txx: wr * sigma_xx,
+                    tzz: wr * sigma_zz,
                     txz: wr * s.sxz[i],
                     area: s.mass[i] / (wr * rho),
-                    c: ((k + 4.0 * g / 3.0) / rho).sqrt(),
+                    c,
                     s_real: s.water_sum[i],
                     p_bar: 0.0,
                     m11: s.kgc[i][0],
@@ -802,9 +821,9 @@ impl Simulation {
             water_forces(&ctx, wp, pts, ghost, spts, &self.cfg.walls.mirrors, ax, az, drag_total, ghost_force, ghost_body, &nbr.ww, spts.map(|_| &nbr.ws), cache);
         }
         if let (Some(so), Some(sp), Some((pts, ghost))) = (&mut self.state.soil, &self.cfg.soil, spts) {
-            let Soil { ax, az, drag_total, shh, .. } = so;
+            let Soil { ax, az, drag_total, shh, excess_pore_pressure, .. } = so;
             let nbr = &self.state.nbr;
-            soil_forces(&ctx, sp, pts, ghost, wpts, shh, ax, az, drag_total, &nbr.ss, wpts.map(|_| &nbr.sw));
+            soil_forces(&ctx, sp, pts, ghost, wpts, shh, excess_pore_pressure, ax, az, drag_total, &nbr.ss, wpts.map(|_| &nbr.sw));
         }
         self.timers.rates_s += t0.elapsed().as_secs_f64();
 
@@ -900,6 +919,15 @@ impl Simulation {
     fn contact(&mut self, step: ContactStep) {
         let grid = &self.cfg.grid;
         let d_default = 0.5 * self.cfg.spacing_m;
+        // drained and undrained soil particles move with their pore water: the
+        // contact stops that mass
+        let soil_inertia = &mut self.work.f64s2;
+        soil_inertia.clear();
+        if let (Some(s), Some(sp)) = (&self.state.soil, &self.cfg.soil) {
+            if sp.drainage.single_phase() {
+                soil_inertia.extend((0..s.len()).map(|i| s.mass[i] * sp.mixture(s.porosity[i], s.z[i]).0));
+            }
+        }
         for b in &mut self.state.bodies {
             b.force_soil_n = [0.0, 0.0];
             b.force_water_n = [0.0, 0.0];
@@ -949,7 +977,8 @@ impl Simulation {
             if b.contacts_soil {
                 if let (Some(s), Some(p)) = (&mut self.state.soil, &self.work.soil_pts) {
                     let mut acc = ([0.0, 0.0], 0.0, 0.0, 0usize);
-                    each(d0, &p.idx, &s.x, &s.z, &s.vx, &s.vz, &s.mass, &mut s.ax, &mut s.az, b.soil_friction, &mut acc);
+                    let m = if soil_inertia.is_empty() { &s.mass } else { &*soil_inertia };
+                    each(d0, &p.idx, &s.x, &s.z, &s.vx, &s.vz, m, &mut s.ax, &mut s.az, b.soil_friction, &mut acc);
                     b.force_soil_n = acc.0;
                     b.contact_mass_kg += acc.1;
                     b.near_mass_kg += acc.2;
@@ -985,10 +1014,21 @@ impl Simulation {
                 let (rho0, c0, g, level) = (wp.tait.rho0, wp.tait.c0, self.cfg.gravity, wp.background_level);
                 let p_hyd = |z: f64| crate::scene::hydrostatic_pressure(rho0, c0, g, (level - z).max(0.0));
                 for b in self.state.bodies.iter_mut().filter(|b| b.ghost_walls && b.contacts_water) {
-                    let f = crate::structures::buried_faces::hydrostatic_face_force(&ctx, &b.current_shape(), pts, &w.mixture, p_hyd);
+                    let share = crate::structures::buried_faces::mixture_share(&ctx, pts, &w.mixture);
+                    let f = crate::structures::buried_faces::hydrostatic_face_force(&ctx, &b.current_shape(), p_hyd, share);
                     b.force_water_n[0] += f[0];
                     b.force_water_n[1] += f[1];
                 }
+            }
+        }
+        // drained and undrained soil: the still water stands around the body,
+        // in the soil's pores and above it, to its level
+        if let Some(still) = self.cfg.soil.and_then(|sp| sp.still_water) {
+            let ctx = self.cfg.ctx();
+            for b in self.state.bodies.iter_mut().filter(|b| b.contacts_water) {
+                let f = crate::structures::buried_faces::hydrostatic_face_force(&ctx, &b.current_shape(), |z| still.pressure(z), |_, _| Some(1.0));
+                b.force_water_n[0] += f[0];
+                b.force_water_n[1] += f[1];
             }
         }
     }
@@ -1090,7 +1130,7 @@ impl Simulation {
         {
             refresh_velocities(&mut pts.pts, &mut ghost.pts, &s.vx, &s.vz, &self.cfg.walls.mirrors);
             let dp = sp.dp;
-            let Soil { porosity, sxx, szz, sxz, shh, plastic_strain, dn, dsxx, dszz, dsxz, dshh, lambda_dot, cohesion, youngs, kgc, .. } = s;
+            let Soil { porosity, sxx, szz, sxz, shh, plastic_strain, dn, dsxx, dszz, dsxz, dshh, lambda_dot, cohesion, youngs, kgc, excess_pore_pressure, .. } = s;
             soil_strain_rates(
                 &ctx,
                 sp,
@@ -1100,6 +1140,14 @@ impl Simulation {
                 SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc },
                 &self.state.nbr.ss,
             );
+            if !excess_pore_pressure.is_empty() {
+                // undrained: dp_e/dt = −(Kf/n) ∇·v, with ∇·v = (dn/dt)/(1 − n), the
+                // volumetric rate σ' sees too
+                let kf = sp.pore_bulk_modulus;
+                (&mut *excess_pore_pressure, &*porosity, &*dn).into_par_iter().with_min_len(1024).for_each(|(pe, n, dn)| {
+                    *pe -= dt * kf * dn / (n * (1.0 - n));
+                });
+            }
             (porosity, sxx, szz, sxz, shh, plastic_strain).into_par_iter().enumerate().with_min_len(1024).for_each(
                 |(i, (n, a, b, c, d, ep))| {
                     *n += dt * dn[i];
@@ -1190,6 +1238,7 @@ impl Simulation {
                     && s.szz[i].is_finite()
                     && s.sxz[i].is_finite()
                     && s.shh[i].is_finite()
+                    && s.excess_pore_pressure.get(i).is_none_or(|p| p.is_finite())
                     && s.porosity[i] > 0.01
                     && s.porosity[i] < 0.99)
             });

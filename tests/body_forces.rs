@@ -60,13 +60,9 @@ fn box_at(z_bottom_m: f64, spacing_m: f64) -> BoxForces {
     let wp = sim.cfg.water.unwrap();
     let g = scene.simulation.gravity_m_s2;
     let p_hyd = |z: f64| mudline::scene::hydrostatic_pressure(wp.tait.rho0, wp.tait.c0, g, (wp.reference_level - z).max(0.0));
-    let hydrostatic = mudline::structures::buried_faces::hydrostatic_face_force(
-        &sim.cfg.ctx(),
-        &sim.state.bodies[0].current_shape(),
-        sim.water_points().unwrap(),
-        &sim.state.water.as_ref().unwrap().mixture,
-        p_hyd,
-    );
+    let ctx = sim.cfg.ctx();
+    let share = mudline::structures::buried_faces::mixture_share(&ctx, sim.water_points().unwrap(), &sim.state.water.as_ref().unwrap().mixture);
+    let hydrostatic = mudline::structures::buried_faces::hydrostatic_face_force(&ctx, &sim.state.bodies[0].current_shape(), p_hyd, share);
     let buoyancy = wp.tait.rho0 * g * (x1 - x0) * (z1 - z0);
     BoxForces { water: [f[0] / t, f[1] / t], hydrostatic, buoyancy }
 }

@@ -176,7 +176,7 @@ fn soil_pass(sim: &Simulation, soil: &PointSet<SoilPoint>, water: Option<(&Point
     let ghost = sim.soil_ghosts().unwrap();
     let shh = &sim.state.soil.as_ref().unwrap().shh;
     let nb = sim.neighbour_lists();
-    soil_forces(&ctx, sp, soil, ghost, water, shh, &mut ax, &mut az, &mut drag, &nb.ss, water.map(|_| &nb.sw));
+    soil_forces(&ctx, sp, soil, ghost, water, shh, &[], &mut ax, &mut az, &mut drag, &nb.ss, water.map(|_| &nb.sw));
     Acc { ax, az, drag }
 }
 
@@ -288,7 +288,7 @@ fn coupling_only(axisymmetric: bool) {
     let n = s.pts.len();
     let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let nb = sim.neighbour_lists();
-    soil_forces(&sim.cfg.ctx(), sim.cfg.soil.as_ref().unwrap(), &s, sg, Some((&w, wg)), &shh, &mut ax, &mut az, &mut drag, &nb.ss, Some(&nb.sw));
+    soil_forces(&sim.cfg.ctx(), sim.cfg.soil.as_ref().unwrap(), &s, sg, Some((&w, wg)), &shh, &[], &mut ax, &mut az, &mut drag, &nb.ss, Some(&nb.sw));
     let as_ = Acc { ax, az, drag };
     let g = sim.cfg.gravity;
     let (wx, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);

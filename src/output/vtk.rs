@@ -7,7 +7,9 @@
 //! Points are (x, 0, z) — (r, 0, z) in axisymmetric scenes — so z stays up.
 //! Fields per particle (SI units; the unit is in the name where not obvious):
 //! - both phases: `id`, `velocity_m_s` (3-vector), `pressure_Pa` (pore water
-//!   pressure p̃; at soil particles the Shepard interpolation of the water),
+//!   pressure p̃; at soil particles the Shepard interpolation of the water,
+//!   or in drained and undrained soil the still water's plus the particle's
+//!   excess),
 //!   `excess_pore_pressure_Pa` (p̃ minus the still-water pressure from
 //!   `water.reference_level_m`, [`crate::probes::hydrostatic_pa`]),
 //!   `porosity`, `apparent_density_kg_m3` (n ρ̃f for water, (1 − n) ρ̃s for soil);
@@ -141,14 +143,28 @@ fn soil_piece(sim: &Simulation) -> Option<UnstructuredGridPiece> {
     let (points, cells) = points_and_cells(&s.x, &s.z);
     let grain = sim.cfg.soil.as_ref().map(|p| p.grain_density).unwrap_or(f64::NAN);
     let apparent: Vec<f64> = s.porosity.iter().map(|&p| (1.0 - p) * grain).collect();
-    // Pore pressure at the soil particles: Shepard interpolation of the water.
+    // Pore pressure at the soil particles: Shepard interpolation of the water
+    // (coupled), the still water's plus the particle's own excess (drained,
+    // undrained).
     let w = sim.state.water.as_ref();
+    let single = sim.cfg.soil.is_some_and(|p| p.drainage.single_phase());
+    let own_excess = |i: usize| s.excess_pore_pressure.get(i).copied().unwrap_or(0.0);
     let pressure: Vec<f64> = (0..n)
-        .map(|i| water_at(sim, s.x[i], s.z[i], |a| w.map(|w| w.pressure[a]).unwrap_or(f64::NAN)))
+        .map(|i| {
+            if single {
+                hydrostatic_pa(sim, s.z[i]) + own_excess(i)
+            } else {
+                water_at(sim, s.x[i], s.z[i], |a| w.map(|w| w.pressure[a]).unwrap_or(f64::NAN))
+            }
+        })
         .collect();
     let excess: Vec<f64> = (0..n)
         .map(|i| {
-            water_at(sim, s.x[i], s.z[i], |a| w.map(|w| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).unwrap_or(f64::NAN))
+            if single {
+                own_excess(i)
+            } else {
+                water_at(sim, s.x[i], s.z[i], |a| w.map(|w| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).unwrap_or(f64::NAN))
+            }
         })
         .collect();
     let (mut p_eff, mut q) = (Vec::with_capacity(n), Vec::with_capacity(n));

@@ -41,6 +41,32 @@ impl Tait {
     }
 }
 
+/// Still water below the level `level_m`, in equilibrium with the Tait
+/// equation: the pore water of drained soil, and the background of the
+/// undrained soil's excess pore pressure (gauge; 0 above the level).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StillWater {
+    pub tait: Tait,
+    /// |g| [m/s²].
+    pub gravity: f64,
+    /// Elevation of the still-water surface [m].
+    pub level_m: f64,
+}
+
+impl StillWater {
+    /// Hydrostatic pressure at elevation z [Pa].
+    #[inline]
+    pub fn pressure(&self, z: f64) -> f64 {
+        crate::scene::hydrostatic_pressure(self.tait.rho0, self.tait.c0, self.gravity, (self.level_m - z).max(0.0))
+    }
+
+    /// Intrinsic density at elevation z [kg/m³]: −dp/dz = ρ̃ g.
+    #[inline]
+    pub fn density(&self, z: f64) -> f64 {
+        self.tait.density(self.pressure(z))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -55,5 +81,17 @@ mod tests {
         let e = 1e-6;
         let k = (t.pressure(1000.0 + e) - t.pressure(1000.0 - e)) / (2.0 * e) * 1000.0;
         assert!((k / (1000.0 * 97.5 * 97.5) - 1.0).abs() < 1e-6);
+    }
+
+    /// Still water is in equilibrium: −dp/dz = ρ̃(z) g to the finite-difference error.
+    #[test]
+    fn still_water_balances_its_weight() {
+        let w = StillWater { tait: Tait::new(1000.0, 97.5), gravity: 9.81, level_m: 10.0 };
+        for z in [-20.0, 0.0, 5.0, 9.0] {
+            let e = 1e-4;
+            let dpdz = (w.pressure(z + e) - w.pressure(z - e)) / (2.0 * e);
+            assert!((-dpdz / (w.density(z) * 9.81) - 1.0).abs() < 1e-7, "z = {z}");
+        }
+        assert_eq!(w.pressure(10.5), 0.0);
     }
 }

@@ -345,4 +345,28 @@ pub struct SoilParams {
     pub permeability: f64,
     pub av_alpha: f64,
     pub av_beta: f64,
+    /// The pore water's model.
+    pub drainage: crate::scene::Drainage,
+    /// Drained and undrained soil under still water: its pore water (None:
+    /// dry soil, or the coupled model, whose pore water is particles).
+    pub still_water: Option<super::eos::StillWater>,
+    /// Undrained: the pore fluid's bulk modulus Kf [Pa] (0 otherwise).
+    pub pore_bulk_modulus: f64,
+}
+
+impl SoilParams {
+    /// Drained and undrained soil, whose particles carry the whole mixture:
+    /// (saturated density over the grains' apparent density, buoyancy per
+    /// unit grain mass ρ̃f/ρ̃s) at porosity n and elevation z; (1, 0) for dry
+    /// soil and in the coupled model.
+    #[inline(always)]
+    pub fn mixture(&self, n: f64, z: f64) -> (f64, f64) {
+        match (self.drainage.single_phase(), &self.still_water) {
+            (true, Some(w)) => {
+                let rho_w = w.density(z);
+                (1.0 + n * rho_w / ((1.0 - n) * self.grain_density), rho_w / self.grain_density)
+            }
+            _ => (1.0, 0.0),
+        }
+    }
 }

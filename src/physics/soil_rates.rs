@@ -24,6 +24,8 @@ use crate::neighbours::Neighbours;
 use rayon::prelude::*;
 
 /// Momentum rate of every real soil particle and its total drag coefficient.
+/// `excess` is the undrained soil's excess pore pressure (empty otherwise).
+#[allow(clippy::too_many_arguments)]
 pub fn soil_forces(
     ctx: &Ctx,
     sp: &SoilParams,
@@ -31,6 +33,7 @@ pub fn soil_forces(
     ghost: &PointSet<SoilPoint>,
     water: Option<(&PointSet<WaterPoint>, &PointSet<WaterPoint>)>,
     shh: &[f64],
+    excess: &[f64],
     ax: &mut [f64],
     az: &mut [f64],
     drag_total: &mut [f64],
@@ -42,6 +45,7 @@ pub fn soil_forces(
     let h = k.h;
     let g = ctx.gravity;
     let axi = ctx.axisymmetric;
+    let single = sp.drainage.single_phase();
     (ax, az, drag_total).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (ax_o, az_o, drag_o))| {
         let pi = &soil.pts[i];
         let eta_i = pi.w * pi.rho;
@@ -74,9 +78,21 @@ pub fn soil_forces(
             };
             sw.each(i, &w_real.pts, &w_ghost.pts, pi.x, pi.z, r2max, |_, g, pa, dx, dz, r2| coupling(pa, dx, dz, r2, !g));
         }
-        az -= g;
-        if axi {
-            ax -= shh[i] / (pi.rho * pi.x.abs().max(0.25 * ctx.spacing));
+        if single {
+            // the particle carries its pore water: buoyant weight, saturated inertia,
+            // total hoop stress σ'θθ − p_e
+            let (saturated, buoyancy) = sp.mixture(pi.n, pi.z);
+            az -= g * (1.0 - buoyancy);
+            if axi {
+                ax -= (shh[i] - excess.get(i).copied().unwrap_or(0.0)) / (pi.rho * pi.x.abs().max(0.25 * ctx.spacing));
+            }
+            ax /= saturated;
+            az /= saturated;
+        } else {
+            az -= g;
+            if axi {
+                ax -= shh[i] / (pi.rho * pi.x.abs().max(0.25 * ctx.spacing));
+            }
         }
         *ax_o = ax;
         *az_o = az;
@@ -120,6 +136,7 @@ pub fn soil_strain_rates(
     let r2max = k.support_sq;
     let axi = ctx.axisymmetric;
     let dp: DruckerPrager = sp.dp;
+    let own_hoop = sp.drainage == crate::scene::Drainage::Undrained;
     (out.dn, out.dsxx, out.dszz, out.dsxz, out.dshh, out.lambda_dot, out.kgc).into_par_iter().enumerate().with_min_len(128).for_each(
         |(i, (dn_o, dxx_o, dzz_o, dxz_o, dhh_o, lam_o, kgc_o))| {
             let pi = &soil.pts[i];
@@ -145,9 +162,18 @@ pub fn soil_strain_rates(
             // Hoop strain rate v_r/r from the kernel-averaged v_r (its limit ∂v_r/∂r
             // on the axis): with the particle's own v_r, an odd-even radial mode that
             // the kernel gradient cannot see still drives the hoop stress, and grows.
+            // Undrained soil takes its own v_r/r, the rate its hoop force p_e/(ρ r)
+            // does work against: with the averaged rate there its stiff Kf/n drove a
+            // mode at the axis that grew ×3 per 0.25 s (clay column at rest), and
+            // with the averaged rate for σ' only, σ' and p_e saw different volumetric
+            // strains (the clay's p' under the spudcan doubled where it should hold).
             let ehh = if axi {
                 if pi.x.abs() > 0.25 * ctx.spacing {
-                    (vr_sum / w_sum) / pi.x
+                    if own_hoop {
+                        pi.vx / pi.x
+                    } else {
+                        (vr_sum / w_sum) / pi.x
+                    }
                 } else {
                     lxx
                 }

@@ -61,7 +61,7 @@ impl Region {
         self.hydrostatic_level_m.as_ref().map(LevelSpec::lowest).unwrap_or_else(|| self.top())
     }
 
-    fn top(&self) -> f64 {
+    pub(crate) fn top(&self) -> f64 {
         if let Some(z) = &self.z_m {
             return z[1];
         }
@@ -138,10 +138,13 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
             w.rho.push(rho);
             Some(rho)
         };
+        // drained and undrained soil hold no water particles: water only outside it
+        let single = scene.soil.as_ref().is_some_and(|so| so.drainage.single_phase());
         for j in 0..nz {
             for i in 0..nx {
                 let (x, z) = site(i, j);
-                if !clear(x, z, true) || (free_dw.is_some() && !soil_regions.iter().any(|r| r.contains(x, z))) {
+                let in_soil = soil_regions.iter().any(|r| r.contains(x, z));
+                if !clear(x, z, true) || (free_dw.is_some() && !in_soil) || (single && in_soil) {
                     continue;
                 }
                 if let Some(rho) = add(&mut w, x, z, dd * dd) {
@@ -163,7 +166,7 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
                 }
             }
         }
-        if w.x.is_empty() {
+        if w.x.is_empty() && !single {
             return Err(SceneError::new("water.regions", format!("contain no lattice site at spacing_m = {dd}")));
         }
         let n = w.x.len();
@@ -173,7 +176,8 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
         // n ρ̃ × site area × ring once it knows each particle's porosity
         w.mass = (0..n).map(|k| ws.density_kg_m3 * area[k] * ring(w.x[k])).collect();
         w.resize_derived();
-        water = Some(w);
+        // (drained or undrained soil under still water alone: no water particles)
+        water = (n > 0).then_some(w);
     }
 
     let mut soil = None;
@@ -195,7 +199,13 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
             let mut overburden = 0.0;
             for &j in &sites {
                 let (x, z) = site(i, j);
-                let rho_f = water_sites.get(&(i, j)).copied().unwrap_or(0.0);
+                // the pore water's intrinsic density: of the water particle at the
+                // site (coupled), or of still water at this depth (drained, undrained)
+                let rho_f = match (ss.drainage.single_phase(), &scene.water) {
+                    (true, Some(ws)) => ws.still_water(g).density(z),
+                    (true, None) => 0.0,
+                    (false, _) => water_sites.get(&(i, j)).copied().unwrap_or(0.0),
+                };
                 let gamma = g * (1.0 - n0) * (ss.grain_density_kg_m3 - rho_f);
                 let szz = -(overburden + 0.5 * gamma * dd);
                 overburden += gamma * dd;
@@ -219,6 +229,9 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
         let n = so.x.len();
         for v in [&mut so.vx, &mut so.vz, &mut so.plastic_strain] {
             *v = vec![0.0; n];
+        }
+        if ss.drainage == Drainage::Undrained {
+            so.excess_pore_pressure = vec![0.0; n];
         }
         so.resize_derived();
         soil = Some(so);

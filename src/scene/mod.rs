@@ -244,6 +244,16 @@ pub struct WaterSection {
 }
 
 impl WaterSection {
+    /// The still water of the scene (level `reference_level_m`): the pore
+    /// water of drained and undrained soil.
+    pub fn still_water(&self, gravity_m_s2: f64) -> crate::physics::eos::StillWater {
+        crate::physics::eos::StillWater {
+            tait: crate::physics::eos::Tait::new(self.density_kg_m3, self.sound_speed_m_s),
+            gravity: gravity_m_s2,
+            level_m: self.reference_level_m,
+        }
+    }
+
     /// Level of the hydrostatic background p̂ that the pore water's pressure
     /// term takes in difference form (`physics::water_rates`): the lowest
     /// still-water level the scene starts from (its regions' initial levels
@@ -356,6 +366,17 @@ pub struct SoilSection {
     /// fraction of k (the Darcy seepage speed at unit hydraulic gradient) [-].
     #[serde(default = "default_drag_tolerance")]
     pub drag_tolerance: f64,
+    /// How the pore water is modelled (`"coupled"`, `"drained"` or
+    /// `"undrained"`, [`Drainage`]).
+    #[serde(default)]
+    pub drainage: Drainage,
+    /// Undrained: bulk modulus Kf of the pore fluid [Pa]; the excess pore
+    /// pressure rises by (Kf/n) per unit of volumetric compression. Default
+    /// ρ̃f0 cf² of the scene's water, the stiffness of the coupled model's
+    /// weakly compressible water (so that the two models share their
+    /// undrained limit).
+    #[serde(default)]
+    pub pore_fluid_bulk_modulus_pa: Option<f64>,
     /// Artificial viscosity αΠ.
     #[serde(default = "default_soil_av")]
     pub artificial_viscosity: f64,
@@ -363,6 +384,32 @@ pub struct SoilSection {
     #[serde(default = "default_soil_av_beta")]
     pub artificial_viscosity_beta: f64,
     pub regions: Vec<Region>,
+}
+
+/// The pore water's model (`soil.drainage`), as mature geotechnical codes
+/// offer them.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Drainage {
+    /// The two-phase mixture (Wu et al. 2018): water particles in the pores,
+    /// coupled to the skeleton by pore pressure and Darcy drag.
+    #[default]
+    Coupled,
+    /// Pore water in hydrostatic equilibrium, always: the skeleton carries
+    /// effective stress under its buoyant weight; no water particles inside
+    /// the soil.
+    Drained,
+    /// No flow relative to the skeleton: the excess pore pressure follows the
+    /// skeleton's volumetric strain with the pore fluid's stiffness Kf/n; no
+    /// water particles inside the soil.
+    Undrained,
+}
+
+impl Drainage {
+    /// Drained and undrained soil: one set of particles carries the mixture.
+    pub fn single_phase(self) -> bool {
+        self != Drainage::Coupled
+    }
 }
 
 /// The relative velocity of the Darcy drag (see `SoilSection::drag_velocity`).
@@ -676,6 +723,35 @@ impl Scene {
     /// Smoothing length h [m].
     pub fn smoothing_length_m(&self) -> f64 {
         self.simulation.smoothing_ratio * self.simulation.spacing_m
+    }
+
+    /// Sets the soil's drainage model and lays out the water to match: the
+    /// coupled model's pore water is particles, so a scene without water
+    /// regions gets one filling the domain's width from its bottom to
+    /// `water.reference_level_m` (the soil's pores and the free water above
+    /// it); drained and undrained soil hold their pore water as still water,
+    /// so their water regions are emptied (no water particles).
+    pub fn set_drainage(&mut self, drainage: Drainage) -> Result<(), SceneError> {
+        let Some(so) = self.soil.as_mut() else {
+            return Err(SceneError::new("soil.drainage", "the scene has no [soil]"));
+        };
+        so.drainage = drainage;
+        if drainage != Drainage::Undrained {
+            so.pore_fluid_bulk_modulus_pa = None;
+        }
+        if let Some(w) = self.water.as_mut() {
+            if drainage.single_phase() {
+                w.regions.clear();
+            } else if w.regions.is_empty() {
+                let d = &self.domain;
+                w.regions.push(Region {
+                    x_m: Some([d.x_min_m, d.x_max_m]),
+                    z_m: Some([d.z_min_m, w.reference_level_m.min(d.z_max_m)]),
+                    ..Default::default()
+                });
+            }
+        }
+        self.validate()
     }
 
     /// Body index by name.

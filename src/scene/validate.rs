@@ -187,8 +187,22 @@ impl Scene {
             non_negative("water.artificial_viscosity_beta", w.artificial_viscosity_beta)?;
             range("water.artificial_pressure", w.artificial_pressure, 0.0, true, 1.0, true)?;
             finite("water.reference_level_m", w.reference_level_m)?;
-            if w.regions.is_empty() {
+            // drained and undrained soil need no water particles: the water section
+            // may give only the still water's level and properties
+            let single = self.soil.as_ref().is_some_and(|so| so.drainage.single_phase());
+            if w.regions.is_empty() && !single {
                 return Err(SceneError::new("water.regions", "must have at least one region"));
+            }
+            if single && !w.regions.is_empty() {
+                // (free water particles against soil that carries its still pore water
+                // as buoyancy: their interface needs the momentum-conserving total-stress
+                // form; a one-sided wall coupling rang up, 4 → 55 mm/s rms in 1 s)
+                return Err(SceneError::new(
+                    "water.regions",
+                    "must be empty (`regions = []`) with soil.drainage = \"drained\" or \"undrained\": the still water \
+                     then stands around the soil and the bodies to water.reference_level_m; free water particles need \
+                     soil.drainage = \"coupled\"",
+                ));
             }
             for (i, r) in w.regions.iter().enumerate() {
                 r.validate(&format!("water.regions[{i}]"), d)?;
@@ -218,6 +232,37 @@ impl Scene {
             }
             range("soil.drag_substeps", so.drag_substeps as f64, 1.0, true, 64.0, true)?;
             range("soil.drag_tolerance", so.drag_tolerance, 0.0, false, 1.0, true)?;
+            if let Some(kf) = so.pore_fluid_bulk_modulus_pa {
+                positive("soil.pore_fluid_bulk_modulus_pa", kf)?;
+                if so.drainage != Drainage::Undrained {
+                    return Err(SceneError::new(
+                        "soil.pore_fluid_bulk_modulus_pa",
+                        "is read only with soil.drainage = \"undrained\"",
+                    ));
+                }
+            }
+            if so.drainage == Drainage::Undrained && so.pore_fluid_bulk_modulus_pa.is_none() && self.water.is_none() {
+                return Err(SceneError::new(
+                    "soil.drainage",
+                    "= \"undrained\" needs the pore fluid's stiffness: give soil.pore_fluid_bulk_modulus_pa or a [water] section",
+                ));
+            }
+            if let (true, Some(w)) = (so.drainage.single_phase(), &self.water) {
+                // the two single-phase models take the soil as saturated: below the still water
+                for (i, r) in so.regions.iter().enumerate() {
+                    if r.top() > w.reference_level_m + 1e-9 * s.spacing_m {
+                        return Err(SceneError::new(
+                            format!("soil.regions[{i}]"),
+                            format!(
+                                "reaches z = {} m, above water.reference_level_m = {} m: soil.drainage = \"{}\" takes the soil as saturated (below the still-water level)",
+                                r.top(),
+                                w.reference_level_m,
+                                if so.drainage == Drainage::Drained { "drained" } else { "undrained" }
+                            ),
+                        ));
+                    }
+                }
+            }
             non_negative("soil.artificial_viscosity", so.artificial_viscosity)?;
             non_negative("soil.artificial_viscosity_beta", so.artificial_viscosity_beta)?;
             if so.regions.is_empty() {

@@ -13,7 +13,7 @@ use super::machine::{after, Call, State, Status};
 use super::model_description::guid;
 use super::setup::{configure, describe, effective_damping, load_scene, Control, Overrides, SpudcanScene};
 use super::variables::{by_vr, outputs, start_value, Causality, Id, LogCategory, Type, Value, Variable};
-use super::{uri, FmuConfig, FMU_CONFIG_FILE};
+use super::{snapshot, uri, FmuConfig, FMU_CONFIG_FILE};
 use crate::probes;
 use crate::scene::SpudcanQuantity;
 use crate::sim::{SimState, Simulation};
@@ -62,10 +62,6 @@ struct RunState {
     control: Control,
     outputs: Vec<f64>,
 }
-
-/// Serialized FMU states start with this tag, a format version and the GUID.
-const STATE_MAGIC: &[u8; 8] = b"MUDLFMU\x02";
-const STATE_FORMAT: u32 = 1;
 
 pub struct Instance {
     name: String,
@@ -380,40 +376,18 @@ impl Instance {
             return Ok(());
         }
         self.run = None;
-        let base = match &self.base {
-            Ok(b) => b,
-            Err(e) => {
-                let e = e.clone();
-                return Err(self.error(format!("{f}: {e}")));
+        let run = match &self.base {
+            Ok(base) => build_run(base, key, self.velocity, self.load),
+            Err(e) => Err(e.clone()),
+        };
+        match run {
+            Ok((run, msg)) => {
+                self.run = Some(run);
+                self.event(msg);
+                Ok(())
             }
-        };
-        let (scene, control) = match configure(base, &self.overrides, self.velocity, self.load) {
-            Ok(v) => v,
-            Err(e) => return Err(self.error(format!("{f}: bad parameter: {e}"))),
-        };
-        let t0 = Instant::now();
-        let body = base.body;
-        let source = base.source.clone();
-        let sim = match Simulation::new(scene) {
-            Ok(s) => s,
-            Err(e) => return Err(self.error(format!("{f}: {}", describe(&e, body, &source)))),
-        };
-        let outputs = compute_outputs(&sim, body);
-        if let Err(e) = check_outputs(&outputs) {
-            return Err(self.error(format!("{f}: at the initial state {e}")));
+            Err(e) => Err(self.error(format!("{f}: {e}"))),
         }
-        let msg = format!(
-            "simulation built from {} in {:.3} s: {} particles, spacing {} m, {} control, {} solver threads",
-            source.display(),
-            t0.elapsed().as_secs_f64(),
-            sim.particle_count(),
-            sim.cfg.spacing_m,
-            if matches!(control, Control::Velocity) { "velocity" } else { "load" },
-            sim.threads()
-        );
-        self.run = Some(Run { sim, control, body, outputs, built_from: key });
-        self.event(msg);
-        Ok(())
     }
 
     // ---- stepping --------------------------------------------------------
@@ -731,14 +705,55 @@ impl Instance {
         }
     }
 
+    /// `fmi2SetFMUstate`: the state is checked in full (against a simulation
+    /// of its scene and parameters) before anything of the instance changes;
+    /// a state that fails a check leaves the instance as it was.
     pub fn set_fmu_state(&mut self, st: &FmuState) -> Status {
         const F: &str = "fmi2SetFMUstate";
-        if st.scene_name != self.scene_name || self.base.is_err() {
+        if let Err(e) = check_fmu_state(st) {
+            return self.error(format!("{F}: the state is refused: {e}"));
+        }
+        let base = if st.scene_name == self.scene_name && self.base.is_ok() {
+            None
+        } else {
             match load_scene(&st.scene_name, self.resources.as_deref()) {
-                Ok(s) => self.base = Ok(s),
+                Ok(s) => Some(s),
                 Err(e) => return self.error(format!("{F}: {e}")),
             }
+        };
+        // the simulation to restore into: this instance's when it was built from
+        // the same scene and parameters, else a new one
+        let key = (st.scene_name.clone(), st.overrides.clone());
+        let mut fresh = None;
+        if let Some(rs) = &st.run {
+            let reuse = base.is_none() && self.run.as_ref().is_some_and(|r| r.built_from == key);
+            if !reuse {
+                let b = base.as_ref().or(self.base.as_ref().ok()).expect("a scene is loaded");
+                match build_run(b, key.clone(), st.velocity, st.load) {
+                    Ok((run, msg)) => {
+                        self.event(msg);
+                        fresh = Some(run);
+                    }
+                    Err(e) => return self.error(format!("{F}: the state's parameters: {e}")),
+                }
+            }
+            let run = fresh.as_ref().or(self.run.as_ref()).expect("built or reused");
+            let checked = if rs.control != run.control {
+                Err(format!("its control law {:?} is not the one its parameters give, {:?}", rs.control, run.control))
+            } else {
+                snapshot::check_sim_state(&rs.sim, &run.sim)
+            };
+            if let Err(e) = checked {
+                return self.error(format!("{F}: the state is refused: {e}"));
+            }
+        }
+        // from here on the state is taken
+        if let Some(b) = base {
+            self.base = Ok(b);
             self.scene_name = st.scene_name.clone();
+        }
+        if fresh.is_some() {
+            self.run = fresh;
         }
         self.overrides = st.overrides.clone();
         self.velocity = st.velocity;
@@ -749,14 +764,11 @@ impl Instance {
         match &st.run {
             None => self.run = None,
             Some(rs) => {
-                if let Err(s) = self.ensure_run(F) {
-                    return s;
-                }
-                let run = self.run.as_mut().expect("ensure_run built it");
+                let run = self.run.as_mut().expect("built or reused above");
                 if let Err(e) = run.sim.restore_state(&rs.sim) {
+                    self.run = None;
                     return self.error(format!("{F}: {e}"));
                 }
-                run.control = rs.control;
                 run.outputs = rs.outputs.clone();
             }
         }
@@ -765,26 +777,17 @@ impl Instance {
         Status::Ok
     }
 
-    /// The byte form of an FMU state: tag, format version, GUID, payload length, bincode payload.
+    /// The byte form of an FMU state (see [`snapshot`]).
     pub fn serialize_fmu_state(&mut self, st: &FmuState) -> Result<Vec<u8>, Status> {
-        let payload = match bincode::serialize(st) {
-            Ok(p) => p,
-            Err(e) => return Err(self.error(format!("fmi2SerializeFMUstate: {e}"))),
-        };
-        let g = guid();
-        let mut out = Vec::with_capacity(payload.len() + 64);
-        out.extend_from_slice(STATE_MAGIC);
-        out.extend_from_slice(&STATE_FORMAT.to_le_bytes());
-        out.extend_from_slice(&(g.len() as u32).to_le_bytes());
-        out.extend_from_slice(g.as_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&payload);
-        Ok(out)
+        snapshot::to_bytes(st, &guid()).map_err(|e| self.error(format!("fmi2SerializeFMUstate: {e}")))
     }
 
+    /// Reads the byte form: header, checksum, decoding, and the checks that
+    /// need no simulation ([`check_fmu_state`]); the rest is checked when the
+    /// state is set.
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuState, Status> {
         const F: &str = "fmi2DeSerializeFMUstate";
-        match parse_state(bytes) {
+        match snapshot::from_bytes::<FmuState>(bytes, &guid()).and_then(|s| check_fmu_state(&s).map(|_| s)) {
             Ok(s) => Ok(s),
             Err(e) => Err(self.error(format!("{F}: {e}"))),
         }
@@ -803,37 +806,78 @@ impl Instance {
     }
 }
 
-fn parse_state(bytes: &[u8]) -> Result<FmuState, String> {
-    let take = |b: &[u8], at: usize, n: usize| -> Result<Vec<u8>, String> {
-        b.get(at..at + n).map(|s| s.to_vec()).ok_or_else(|| format!("the state is truncated ({} bytes)", b.len()))
-    };
-    if take(bytes, 0, 8)? != STATE_MAGIC {
-        return Err("the bytes are not a serialized state of this FMU".into());
+/// A simulation built from a scene with parameters applied, its outputs
+/// computed, and the log line saying what was built.
+fn build_run(base: &SpudcanScene, key: (String, Overrides), velocity: f64, load: f64) -> Result<(Run, String), String> {
+    let (scene, control) = configure(base, &key.1, velocity, load).map_err(|e| format!("bad parameter: {e}"))?;
+    let t0 = Instant::now();
+    let body = base.body;
+    let source = base.source.clone();
+    let sim = Simulation::new(scene).map_err(|e| describe(&e, body, &source))?;
+    let outputs = compute_outputs(&sim, body);
+    check_outputs(&outputs).map_err(|e| format!("at the initial state {e}"))?;
+    let msg = format!(
+        "simulation built from {} in {:.3} s: {} particles, spacing {} m, {} control, {} solver threads",
+        source.display(),
+        t0.elapsed().as_secs_f64(),
+        sim.particle_count(),
+        sim.cfg.spacing_m,
+        if matches!(control, Control::Velocity) { "velocity" } else { "load" },
+        sim.threads()
+    );
+    Ok((Run { sim, control, body, outputs, built_from: key }, msg))
+}
+
+/// The checks of an FMU state that need no simulation: its machine state,
+/// times, parameters, inputs and cached outputs.
+fn check_fmu_state(st: &FmuState) -> Result<(), String> {
+    if matches!(st.machine, State::Fatal | State::StepInProgress) {
+        return Err(format!("the state was taken in state {}, where fmi2GetFMUstate is not allowed", st.machine.name()));
     }
-    let u32_at = |at: usize| -> Result<u32, String> {
-        let v = take(bytes, at, 4)?;
-        Ok(u32::from_le_bytes([v[0], v[1], v[2], v[3]]))
-    };
-    let format = u32_at(8)?;
-    if format != STATE_FORMAT {
-        return Err(format!("state format {format}; this FMU reads format {STATE_FORMAT}"));
+    for (name, v) in [("velocity", st.velocity), ("load", st.load), ("startTime", st.start_time), ("time", st.time)] {
+        if !v.is_finite() {
+            return Err(format!("{name} = {v} is not finite"));
+        }
     }
-    let glen = u32_at(12)? as usize;
-    let g = take(bytes, 16, glen)?;
-    let want = guid();
-    if g != want.as_bytes() {
-        return Err(format!(
-            "the state was written by an FMU with GUID {}, this one is {want}",
-            String::from_utf8_lossy(&g)
-        ));
+    if let Some(stop) = st.stop_time {
+        if !(stop.is_finite() && stop >= st.start_time) {
+            return Err(format!("stopTime = {stop} is not finite and ≥ startTime = {}", st.start_time));
+        }
     }
-    let at = 16 + glen;
-    let l = take(bytes, at, 8)?;
-    let plen = u64::from_le_bytes([l[0], l[1], l[2], l[3], l[4], l[5], l[6], l[7]]) as usize;
-    if bytes.len() != at + 8 + plen {
-        return Err(format!("size {} does not match the recorded length {}", bytes.len(), at + 8 + plen));
+    if st.time < st.start_time {
+        return Err(format!("time = {} s is before startTime = {} s", st.time, st.start_time));
     }
-    bincode::deserialize(&bytes[at + 8..]).map_err(|e| format!("cannot decode the state: {e}"))
+    for (vr, x) in &st.overrides.reals {
+        match by_vr(*vr) {
+            Some(v) if v.causality == Causality::Parameter && v.ty == Type::Real => {
+                if !x.is_finite() {
+                    return Err(format!("parameter `{}` = {x} is not finite", v.name));
+                }
+            }
+            _ => return Err(format!("value reference {vr} among the set parameters is not a Real parameter")),
+        }
+    }
+    let stepped = matches!(st.machine, State::StepComplete | State::StepFailed | State::StepCanceled | State::Terminated);
+    match &st.run {
+        None if stepped => Err(format!("state {} without a simulation", st.machine.name())),
+        None => Ok(()),
+        Some(rs) => {
+            let n = outputs().count();
+            if rs.outputs.len() != n {
+                return Err(format!("{} output values, the FMU has {n} outputs", rs.outputs.len()));
+            }
+            check_outputs(&rs.outputs)?;
+            // the simulation's clock runs from startTime
+            let t = rs.sim.time_s + st.start_time;
+            if !(rs.sim.time_s.is_finite() && (t - st.time).abs() <= 1e-9 * (1.0 + st.time.abs())) {
+                return Err(format!(
+                    "the simulation's time {} s + startTime {} s is not the FMU's time {} s",
+                    rs.sim.time_s, st.start_time, st.time
+                ));
+            }
+            Ok(())
+        }
+    }
 }
 
 /// Outputs of the current state, in table order.

@@ -11,6 +11,7 @@
 //! - [`setup`]: the `scene` parameter, parameter overrides, the spudcan's motion law;
 //! - [`machine`]: the standard's state machine and status escalation;
 //! - [`instance`]: one instance in safe Rust;
+//! - [`snapshot`]: the FMU state's byte form and the checks a state passes before it is taken;
 //! - `ffi`: the exported C functions, the only code with `extern "C"` and `unsafe`.
 //!
 //! Each instance owns its [`crate::Simulation`] and that simulation's rayon
@@ -21,6 +22,7 @@ pub mod instance;
 pub mod machine;
 pub mod model_description;
 pub mod setup;
+pub mod snapshot;
 pub mod uri;
 pub mod variables;
 

@@ -243,7 +243,10 @@ pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String
          <p><code>canGetAndSetFMUstate</code> and <code>canSerializeFMUstate</code>: a state holds the parameters, \
          inputs, time, the whole particle state and the outputs; after <code>fmi2SetFMUstate</code> the run \
          continues bit-identically, also from a state serialized to bytes and read back (the bytes carry a format \
-         version and the GUID, and are refused by a different build).</p>\n",
+         version, the GUID and a CRC-32, and are refused by a different build or when changed). A state is checked \
+         in full before it is taken (array lengths, indices, finite values within the domain and the solver's \
+         ranges, the scene's particle counts, masses and bodies); one that fails returns fmi2Error naming what is \
+         wrong and leaves the instance as it was.</p>\n",
     );
     h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>unit</th><th>start</th><th>description</th></tr>\n");
     for v in VARIABLES {

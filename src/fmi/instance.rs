@@ -63,6 +63,10 @@ struct RunState {
     outputs: Vec<f64>,
 }
 
+/// Solver steps one `fmi2DoStep` may take (a day or more of computing time
+/// at any spacing): a longer step is refused instead of blocking the master.
+pub const MAX_SOLVER_STEPS_PER_DO_STEP: f64 = 1e8;
+
 pub struct Instance {
     name: String,
     resources: Option<PathBuf>,
@@ -421,6 +425,18 @@ impl Instance {
         let Some(run) = self.run.as_mut() else {
             return self.error("fmi2DoStep: no simulation (internal state lost)".into());
         };
+        // the solver steps this would take, at least (the scene's largest CFL
+        // step until one has been measured): bound the loop a master asks for
+        let dt = Some(run.sim.stable_time_step_s()).filter(|d| *d > 0.0).or_else(|| snapshot::largest_cfl_step(&run.sim));
+        if let Some(dt) = dt {
+            let n = h / dt;
+            if n > MAX_SOLVER_STEPS_PER_DO_STEP {
+                return self.error(format!(
+                    "fmi2DoStep: communicationStepSize = {h} s needs about {n:.1e} solver steps of {dt:.2e} s, more than \
+                     the {MAX_SOLVER_STEPS_PER_DO_STEP:.0e} one call may take; use shorter communication steps"
+                ));
+            }
+        }
         run.sim.state.bodies[run.body].motion = run.control.motion(velocity, load);
         let steps0 = run.sim.steps();
         let t0 = Instant::now();

@@ -320,10 +320,7 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
             return Err(format!("{name} = {v}: must be finite and ≥ 0"));
         }
     }
-    // The CFL step uses the slowest sound speed of the water, c0 (ρ̃/ρ̃0)³ ≥ c0/8
-    // within the density check's 0.5–1.5; the step taken is at most the CFL step.
-    if c0 > 0.0 {
-        let dt_max = 8.0 * sim.cfg.cfl * sim.cfg.kernel.h / c0;
+    if let Some(dt_max) = largest_cfl_step(sim) {
         if st.dt_cfl_s > dt_max {
             return Err(format!("dt_cfl_s = {} s: the scene's CFL step is at most {dt_max} s", st.dt_cfl_s));
         }
@@ -332,6 +329,14 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
         return Err(format!("dt_prev_s = {} s exceeds the CFL step dt_cfl_s = {} s it was limited by", st.dt_prev_s, st.dt_cfl_s));
     }
     check_neighbours(st, sim)
+}
+
+/// The largest CFL step the scene can have [s]: C h over the slowest sound
+/// speed of its water, c0 (ρ̃/ρ̃0)³ ≥ c0/8 within the step's density check
+/// (0.5–1.5); None without water.
+pub fn largest_cfl_step(sim: &Simulation) -> Option<f64> {
+    let c0 = sim.cfg.water.map(|w| w.tait.c0)?;
+    (c0 > 0.0).then(|| 8.0 * sim.cfg.cfl * sim.cfg.kernel.h / c0)
 }
 
 /// Entries of the gradient correction beyond this are not from

@@ -13,7 +13,7 @@ use super::machine::{after, Call, State, Status};
 use super::model_description::guid;
 use super::setup::{configure, describe, effective_damping, load_scene, Control, Overrides, SpudcanScene};
 use super::variables::{by_vr, outputs, start_value, Causality, Id, LogCategory, Type, Value, Variable};
-use super::{snapshot, uri, FmuConfig, FMU_CONFIG_FILE};
+use super::{memory, snapshot, uri, FmuConfig, FMU_CONFIG_FILE};
 use crate::probes;
 use crate::scene::SpudcanQuantity;
 use crate::sim::{SimState, Simulation};
@@ -826,6 +826,7 @@ impl Instance {
 /// computed, and the log line saying what was built.
 fn build_run(base: &SpudcanScene, key: (String, Overrides), velocity: f64, load: f64) -> Result<(Run, String), String> {
     let (scene, control) = configure(base, &key.1, velocity, load).map_err(|e| format!("bad parameter: {e}"))?;
+    memory::check_fits(&scene)?;
     let t0 = Instant::now();
     let body = base.body;
     let source = base.source.clone();

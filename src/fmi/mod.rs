@@ -10,6 +10,7 @@
 //!   documentation, rendered from the table;
 //! - [`setup`]: the `scene` parameter, parameter overrides, the spudcan's motion law;
 //! - [`machine`]: the standard's state machine and status escalation;
+//! - [`memory`]: whether a scene's simulation fits in memory, decided before it is built;
 //! - [`instance`]: one instance in safe Rust;
 //! - [`snapshot`]: the FMU state's byte form and the checks a state passes before it is taken;
 //! - `ffi`: the exported C functions, the only code with `extern "C"` and `unsafe`.
@@ -20,6 +21,7 @@
 
 pub mod instance;
 pub mod machine;
+pub mod memory;
 pub mod model_description;
 pub mod setup;
 pub mod snapshot;

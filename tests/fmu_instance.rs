@@ -173,6 +173,36 @@ fn fixed_parameters_cannot_change_after_initialisation() {
     assert_eq!(f.init(0.4), Status::Ok, "{:#?}", f.log);
     assert_eq!(f.set_real("friction_angle", 30.0), Status::Error);
     assert!(f.logged("`friction_angle` is a fixed parameter"), "{:#?}", f.log);
+    assert!(f.logged("it stays 31.5, 30 was asked"), "{:#?}", f.log);
+}
+
+/// Issue 22, item 8: a master that writes its parameters again after
+/// initialisation (the values they have) gets fmi2Warning, not the error
+/// state; a changed value is still fmi2Error, and a state taken before
+/// brings the instance back.
+#[test]
+fn a_fixed_parameter_set_again_to_its_value_is_a_warning() {
+    let mut f = Fmu::new("fixed_same");
+    assert_eq!(f.init(0.4), Status::Ok, "{:#?}", f.log);
+    assert_eq!(f.step(0.0, 0.02), Status::Ok, "{:#?}", f.log);
+    assert_eq!(f.set_real("friction_angle", 31.5), Status::Warning, "{:#?}", f.log);
+    assert!(f.logged("`friction_angle` is a fixed parameter, set after initialisation to the value it has (31.5); nothing changes"), "{:#?}", f.log);
+    assert_eq!(f.set_real("spacing", 0.4), Status::Warning, "{:#?}", f.log);
+    // the derived damping reads back as what load control would use, and writing that back is no change either
+    let c = f.real("spudcan_damping");
+    assert_eq!(f.set_real("spudcan_damping", c), Status::Warning, "{:#?}", f.log);
+    let lc = vr("load_control");
+    assert_eq!(f.call(Call::SetBoolean, |i| i.set_boolean(&[lc], &[false])), Status::Warning, "{:#?}", f.log);
+    assert_eq!(f.inst.state(), State::StepComplete);
+    let saved = f.inst.get_fmu_state();
+    assert_eq!(f.step(0.02, 0.02), Status::Ok, "{:#?}", f.log);
+    // a changed value: fmi2Error (FMI 2.0 §2.1.3: the instance is then in the error state) ...
+    assert_eq!(f.set_real("friction_angle", 30.0), Status::Error);
+    assert_eq!(f.inst.state(), State::Error);
+    assert_eq!(f.real("friction_angle"), 31.5, "the value stays");
+    // ... from which a state taken before recovers it
+    assert_eq!(f.call(Call::SetFmuState, |i| i.set_fmu_state(&saved)), Status::Ok, "{:#?}", f.log);
+    assert_eq!(f.step(0.02, 0.02), Status::Ok, "{:#?}", f.log);
 }
 
 #[test]
@@ -221,12 +251,23 @@ fn scene_parameter_resolves_builtins_and_paths() {
     assert!(f.logged("missing.toml: file: cannot read"), "{:#?}", f.log);
 }
 
+/// Issue 22, item 8: an undeclared log category is ignored with fmi2Warning
+/// and a log line; the declared ones of the same call are applied and the
+/// instance goes on.
 #[test]
-fn unknown_log_category_is_an_error() {
+fn an_unknown_log_category_is_ignored_with_a_warning() {
     let mut f = Fmu::new("log");
     assert_eq!(f.call(Call::SetDebugLogging, |i| i.set_debug_logging(true, &[Some("logEvents")])), Status::Ok);
-    assert_eq!(f.call(Call::SetDebugLogging, |i| i.set_debug_logging(true, &[Some("logEverything")])), Status::Error);
-    assert!(f.logged("\"logEverything\" is not a log category of this FMU"), "{:#?}", f.log);
+    assert_eq!(
+        f.call(Call::SetDebugLogging, |i| i.set_debug_logging(true, &[Some("logEverything"), Some("logFmiCalls"), None])),
+        Status::Warning
+    );
+    assert!(f.logged("categories[0] = \"logEverything\" is not a log category of this FMU"), "{:#?}", f.log);
+    assert!(f.logged("categories[2] = \"NULL\" is not a log category of this FMU"), "{:#?}", f.log);
+    assert!(f.logged("; ignored"), "{:#?}", f.log);
+    assert_eq!(f.inst.state(), State::Instantiated);
+    assert!(f.inst.logs(mudline::fmi::variables::LogCategory::Calls), "logFmiCalls of the same call is on");
+    assert_eq!(f.init(0.4), Status::Ok, "{:#?}", f.log);
 }
 
 #[test]

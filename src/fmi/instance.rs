@@ -348,20 +348,24 @@ impl Instance {
             }
             return Status::Ok;
         }
+        // an undeclared category is ignored with a warning (FMI 2.0 §2.1.5 lets the
+        // FMU ignore categories it does not know); the others are applied
+        let mut status = Status::Ok;
         for (i, c) in categories.iter().enumerate() {
             match c.and_then(LogCategory::from_name) {
                 Some(cat) => self.set_category(cat, on),
                 None => {
                     let names: Vec<&str> = LogCategory::ALL.iter().map(|c| c.name()).collect();
-                    return self.error(format!(
-                        "fmi2SetDebugLogging: categories[{i}] = {:?} is not a log category of this FMU ({})",
+                    self.warn(format!(
+                        "fmi2SetDebugLogging: categories[{i}] = {:?} is not a log category of this FMU ({}); ignored",
                         c.unwrap_or("NULL"),
                         names.join(", ")
                     ));
+                    status = Status::Warning;
                 }
             }
         }
-        Status::Ok
+        status
     }
 
     fn set_category(&mut self, c: LogCategory, on: bool) {
@@ -593,32 +597,53 @@ impl Instance {
         Status::Ok
     }
 
-    /// Checks that `v` may be set now.
-    fn settable(&mut self, f: &str, v: &Variable) -> Result<(), Status> {
+    /// Checks that `v` may be set now to `new`: `Ok(true)` to set it,
+    /// `Ok(false)` for a fixed parameter set after initialisation to the value
+    /// it has (nothing to do: logged, fmi2Warning); a changed fixed parameter
+    /// after initialisation is an error (its value stays).
+    fn settable(&mut self, f: &str, v: &'static Variable, new: &Value) -> Result<bool, Status> {
         match v.causality {
             Causality::Output => Err(self.error(format!("{f}: `{}` is an output and cannot be set", v.name))),
             Causality::Parameter if !matches!(self.state, State::Instantiated | State::InitializationMode) => {
+                let now = self.parameter_value(f, v)?;
+                if &now == new {
+                    self.warn(format!(
+                        "{f}: `{}` is a fixed parameter, set after initialisation to the value it has ({}); nothing changes",
+                        v.name,
+                        now.xml()
+                    ));
+                    return Ok(false);
+                }
                 Err(self.error(format!(
-                    "{f}: `{}` is a fixed parameter: it can be set only before fmi2ExitInitializationMode (state is {})",
+                    "{f}: `{}` is a fixed parameter: it can be changed only before fmi2ExitInitializationMode (state is \
+                     {}; it stays {}, {} was asked)",
                     v.name,
-                    self.state.name()
+                    self.state.name(),
+                    now.xml(),
+                    new.xml()
                 )))
             }
-            _ => Ok(()),
+            _ => Ok(true),
         }
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        let mut status = Status::Ok;
         for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetReal", *vr, Type::Real) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetReal", v) {
-                return s;
-            }
             if !x.is_finite() {
                 return self.error(format!("fmi2SetReal: `{}` = {x}: must be a finite number", v.name));
+            }
+            match self.settable("fmi2SetReal", v, &Value::Real(*x)) {
+                Ok(true) => {}
+                Ok(false) => {
+                    status = Status::Warning;
+                    continue;
+                }
+                Err(s) => return s,
             }
             match v.id {
                 Id::Velocity => self.velocity = *x,
@@ -628,16 +653,16 @@ impl Instance {
                 }
             }
         }
-        Status::Ok
+        status
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        for (vr, _) in vrs.iter().zip(values) {
+        for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetInteger", *vr, Type::Integer) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetInteger", v) {
+            if let Err(s) = self.settable("fmi2SetInteger", v, &Value::Integer(*x)) {
                 return s;
             }
         }
@@ -645,34 +670,46 @@ impl Instance {
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        let mut status = Status::Ok;
         for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetBoolean", *vr, Type::Boolean) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetBoolean", v) {
-                return s;
+            match self.settable("fmi2SetBoolean", v, &Value::Boolean(*x)) {
+                Ok(true) => {}
+                Ok(false) => {
+                    status = Status::Warning;
+                    continue;
+                }
+                Err(s) => return s,
             }
             if v.id == Id::LoadControl {
                 self.overrides.load_control = Some(*x);
             }
         }
-        Status::Ok
+        status
     }
 
     /// `values[i]` is `None` for a NULL pointer or text that is not UTF-8.
     pub fn set_string(&mut self, vrs: &[u32], values: &[Option<&str>]) -> Status {
+        let mut status = Status::Ok;
         for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetString", *vr, Type::String) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetString", v) {
-                return s;
-            }
             let Some(x) = x else {
                 return self.error(format!("fmi2SetString: `{}`: the value is NULL or not UTF-8 text", v.name));
             };
+            match self.settable("fmi2SetString", v, &Value::String(x.to_string())) {
+                Ok(true) => {}
+                Ok(false) => {
+                    status = Status::Warning;
+                    continue;
+                }
+                Err(s) => return s,
+            }
             if v.id == Id::Scene {
                 match load_scene(x, self.resources.as_deref()) {
                     Ok(s) => {
@@ -684,7 +721,7 @@ impl Instance {
                 }
             }
         }
-        Status::Ok
+        status
     }
 
     // ---- status queries --------------------------------------------------

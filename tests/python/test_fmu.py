@@ -275,3 +275,29 @@ def test_get_set_state_rollback_reproduces_outputs_exactly(fmu, unzipped):
     assert s.fmu.serializeFMUstate(restored) == data
     s.fmu.freeFMUstate(restored)
     s.close()
+
+
+def test_parameters_written_again_after_initialisation_are_a_warning(fmu, unzipped):
+    # issue 22, item 8: a master that writes every parameter again after
+    # initialisation, with the values they have, is warned, not stopped
+    s = Slave(fmu, unzipped, "rewrite")
+    s.init()
+    s.run(1, 0.02)
+    params = [v for v in s.md.modelVariables if v.causality == "parameter" and v.type == "Real"]
+    values = s.fmu.getReal([v.valueReference for v in params])
+    s.fmu.setReal([v.valueReference for v in params], values)  # fmi2Warning: FMPy does not raise
+    assert s.logged("set after initialisation to the value it has"), s.messages
+    s.run(1, 0.02)
+    with pytest.raises(FMICallException) as e:
+        s.fmu.setReal([s.vr["friction_angle"]], [values[[v.name for v in params].index("friction_angle")] + 1.0])
+    assert e.value.status == fmi2Error
+    s.fmu.freeInstance()
+
+
+def test_an_unknown_log_category_is_a_warning(fmu, unzipped):
+    s = Slave(fmu, unzipped, "categories")
+    s.fmu.setDebugLogging(True, ["logEvents", "logNoSuchThing"])
+    assert s.logged('"logNoSuchThing" is not a log category of this FMU'), s.messages
+    s.init()
+    s.run(1, 0.02)
+    s.close()

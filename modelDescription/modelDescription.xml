@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Spudcan"
-  guid="{3d3a2dbc-4986-4171-2c12-6ae1a8678c41}"
+  guid="{7ddf91b9-448b-6997-a695-9324ea3215d9}"
   description="Spudcan penetration into saturated soil (two-phase SPH, mudline): velocity or load in, penetration resistance and pore pressure out"
   author="mudline developers"
   version="0.1.0"
@@ -137,34 +137,42 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 20 -->
-    <ScalarVariable name="resistance_force" valueReference="32" description="Vertical force of soil and water on the spudcan, upward positive" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="resistance_force" valueReference="32" description="Vertical force of soil and water on the spudcan, upward positive, averaged over the last communication step (its impulse over the step divided by the step&apos;s length), so it depends on the step size; resistance_force_now is the value at the communication point" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- 21 -->
-    <ScalarVariable name="resistance" valueReference="33" description="resistance_force over the spudcan&apos;s plan area pi D^2/4" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="resistance" valueReference="33" description="resistance_force over the spudcan&apos;s plan area pi D^2/4 (averaged over the last communication step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
     <!-- 22 -->
-    <ScalarVariable name="pore_pressure_base" valueReference="34" description="Pore water pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
-      <Real unit="Pa"/>
+    <ScalarVariable name="resistance_force_now" valueReference="40" description="Vertical force of soil and water on the spudcan, upward positive, at the communication point: the force of the last solver step (at most one stable_time_step before the point); penalty contact makes it spiky" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- 23 -->
-    <ScalarVariable name="excess_pore_pressure_base" valueReference="35" description="Excess (above hydrostatic) pore pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="resistance_now" valueReference="41" description="resistance_force_now over the spudcan&apos;s plan area pi D^2/4" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
     <!-- 24 -->
-    <ScalarVariable name="max_excess_pore_pressure" valueReference="36" description="Largest excess pore pressure over all water particles" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pore_pressure_base" valueReference="34" description="Pore water pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
     <!-- 25 -->
+    <ScalarVariable name="excess_pore_pressure_base" valueReference="35" description="Excess (above hydrostatic) pore pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
+      <Real unit="Pa"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="max_excess_pore_pressure" valueReference="36" description="Largest excess pore pressure over all water particles" causality="output" variability="continuous" initial="calculated">
+      <Real unit="Pa"/>
+    </ScalarVariable>
+    <!-- 27 -->
     <ScalarVariable name="spudcan_velocity" valueReference="37" description="Spudcan velocity over the last solver step, downward positive" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 26 -->
+    <!-- 28 -->
     <ScalarVariable name="stable_time_step" valueReference="38" description="CFL-stable solver time step of the last evaluation (0 before the first step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
-    <!-- 27 -->
+    <!-- 29 -->
     <ScalarVariable name="particle_count" valueReference="39" description="Number of soil and water particles" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
@@ -181,6 +189,8 @@
       <Unknown index="25" dependencies=""/>
       <Unknown index="26" dependencies=""/>
       <Unknown index="27" dependencies=""/>
+      <Unknown index="28" dependencies=""/>
+      <Unknown index="29" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="18"/>
@@ -193,6 +203,8 @@
       <Unknown index="25"/>
       <Unknown index="26"/>
       <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

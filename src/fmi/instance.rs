@@ -943,6 +943,11 @@ fn compute_outputs(sim: &Simulation, body: usize) -> Vec<f64> {
             Id::TipDepth => probes::spudcan(sim, body, Q::TipDepth),
             Id::ResistanceForce => probes::spudcan(sim, body, Q::ResistanceForce),
             Id::Resistance => probes::spudcan(sim, body, Q::Resistance),
+            Id::ResistanceForceNow => sim.state.bodies[body].force_n()[1],
+            Id::ResistanceNow => {
+                let d = sim.state.bodies[body].spudcan.map_or(f64::NAN, |s| s.diameter_m);
+                sim.state.bodies[body].force_n()[1] / (std::f64::consts::PI * 0.25 * d * d)
+            }
             Id::PorePressureBase => probes::spudcan(sim, body, Q::PorePressureBase),
             Id::ExcessPorePressureBase => probes::spudcan(sim, body, Q::ExcessPorePressureBase),
             Id::MaxExcessPorePressure => probes::max_excess_pore_pressure(sim),

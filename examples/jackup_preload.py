@@ -55,9 +55,10 @@ def schedule(t, start, phases):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--short", action="store_true", help="coarse spacing and short phases (seconds of wall time)")
-    ap.add_argument("--fmu", default=str(ROOT / "target" / "fmu" / "Spudcan.fmu"), help="the Spudcan FMU")
+    ap.add_argument("--fmu", help="the spudcan FMU (default: the --scene's, target/fmu/Spudcan.fmu for sand)")
     ap.add_argument("--out", default=str(ROOT / "out" / "jackup"), help="folder for the CSV and the PNG")
-    ap.add_argument("--scene", help="the FMU's `scene` parameter: sand, clay or a scene TOML path (default: the FMU's)")
+    ap.add_argument("--scene", default="sand", choices=["sand", "clay"],
+                    help="which scene's FMU: sand (Spudcan.fmu) or clay (SpudcanClay.fmu)")
     ap.add_argument("--spacing", type=float, help="particle spacing [m] (default 0.4 with --short, else 0.3)")
     ap.add_argument("--step", type=float, default=0.005,
                     help="communication step [s]; explicit coupling of the leg spring to the spudcan's mass needs it "
@@ -72,8 +73,8 @@ def main():
     ap.add_argument("--jack-speed", type=float, default=0.5, help="speed of the leg while jacking down [m/s]")
     ap.add_argument("--max-jacking", type=float, default=3.0, help="give up if jacking takes longer [s]")
     ap.add_argument("--spudcan-damping", type=float, default=2.0e6,
-                    help="the FMU's spudcan_damping [N s/m] (its default, critical damping against the soil, "
-                         "makes the descent through the water slow)")
+                    help="the spudcan's damping in load control [N s/m], set through the FMU's spudcan_damping_ratio "
+                         "(its default, 1: critical damping against the soil, makes the descent through the water slow)")
     args = ap.parse_args()
 
     from fmpy import extract, read_model_description
@@ -95,19 +96,20 @@ def main():
     c = 2.0 * args.damping_ratio * math.sqrt(k * m_hull)
     n_sub = max(1, math.ceil(h / (2 * math.pi * math.sqrt(m_hull / k) / 100)))
 
-    md = read_model_description(args.fmu)
+    fmu_file = args.fmu or str(ROOT / "target" / "fmu" / {"sand": "Spudcan.fmu", "clay": "SpudcanClay.fmu"}[args.scene])
+    md = read_model_description(fmu_file)
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(args.fmu),
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu_file),
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="leg")
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
-    if args.scene:
-        fmu.setString([vr["scene"]], [args.scene])
     fmu.setBoolean([vr["load_control"]], [True])
     fmu.setReal([vr["spacing"]], [spacing])
-    fmu.setReal([vr["spudcan_damping"]], [args.spudcan_damping])
     fmu.setReal([vr["load"]], [0.0])
     fmu.enterInitializationMode()
+    # spudcan_damping is calculated: the ratio times critical damping 2 sqrt(E D m)
+    damping, ratio = fmu.getReal([vr["spudcan_damping"], vr["spudcan_damping_ratio"]])
+    fmu.setReal([vr["spudcan_damping_ratio"]], [args.spudcan_damping * ratio / damping])
     fmu.exitInitializationMode()
 
     names = ["penetration", "tip_depth", "resistance_force", "spudcan_velocity", "pore_pressure_base",

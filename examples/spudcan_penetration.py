@@ -1,16 +1,20 @@
 #!/usr/bin/env python3
 """Spudcan penetration through an FMI master: the README's main job.
 
-FMPy's `simulate_fmu` steps `target/fmu/Spudcan.fmu` in velocity control (a
-constant downward `velocity` input, held over each communication step) from
-the packaged scene's start (tip at the mudline) to the target depth, and
-writes
+FMPy's `simulate_fmu` steps a spudcan FMU in velocity control (a constant
+downward `velocity` input, held over each communication step) from its
+scene's start (tip at the mudline) to the target d/D, read from the FMU's own
+`penetration_over_diameter` output, and writes
 
     OUT/penetration.csv   time [s], penetration_over_diameter [-], penetration [m],
                           resistance_force [N], resistance [Pa], pore_pressure_base [Pa],
                           excess_pore_pressure_base [Pa], max_excess_pore_pressure [Pa],
                           stable_time_step [s]
     OUT/penetration.png   resistance and excess pore pressure against d/D
+
+Each FMU runs one scene (`fmu-build` makes target/fmu/Spudcan.fmu for the
+sand and SpudcanClay.fmu for the clay); the speed defaults to that FMU's
+`velocity` start value, the scene's own.
 
     python examples/spudcan_penetration.py             # sand, scene's spacing, to d/D = 0.67
     python examples/spudcan_penetration.py --short     # Δd = 0.5 m, to d/D = 0.3 (about a minute)
@@ -19,6 +23,7 @@ writes
 
 import argparse
 import csv
+import os
 import pathlib
 import sys
 import time
@@ -26,17 +31,19 @@ import time
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-OUTPUTS = ["penetration", "resistance_force", "resistance", "pore_pressure_base",
+OUTPUTS = ["penetration_over_diameter", "penetration", "resistance_force", "resistance", "pore_pressure_base",
            "excess_pore_pressure_base", "max_excess_pore_pressure", "stable_time_step"]
-UNITS = {"penetration": "m", "resistance_force": "N", "resistance": "Pa",
+FMUS = {"sand": "Spudcan.fmu", "clay": "SpudcanClay.fmu"}
+UNITS = {"penetration_over_diameter": "-", "penetration": "m", "resistance_force": "N", "resistance": "Pa",
          "pore_pressure_base": "Pa", "excess_pore_pressure_base": "Pa", "max_excess_pore_pressure": "Pa",
          "stable_time_step": "s"}
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--fmu", default=str(ROOT / "target" / "fmu" / "Spudcan.fmu"))
-    ap.add_argument("--scene", default="sand", help="the FMU's `scene` parameter: sand, clay or a scene TOML path")
+    ap.add_argument("--scene", default="sand", choices=sorted(FMUS),
+                    help="the scene, i.e. which FMU: sand (Spudcan.fmu) or clay (SpudcanClay.fmu)")
+    ap.add_argument("--fmu", help="an FMU to run instead (e.g. one built with fmu-build --scene FILE --out FILE.fmu)")
     ap.add_argument("--spacing", type=float, help="particle spacing [m] (default: the scene's; 0.5 with --short)")
     ap.add_argument("--velocity", type=float, help="downward speed [m/s] (default: the scene's)")
     ap.add_argument("--to", type=float, help="stop at this d/D (default 0.67; 0.3 with --short)")
@@ -47,7 +54,10 @@ def main():
 
     from fmpy import read_model_description, simulate_fmu
 
-    md = read_model_description(args.fmu)
+    target_dir = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target")
+    fmu = args.fmu or str((ROOT / target_dir) / "fmu" / FMUS[args.scene])
+    md = read_model_description(fmu)
+    # the FMU's start values are its own scene's
     start = {v.name: v.start for v in md.modelVariables}
     spacing = args.spacing or (0.5 if args.short else None)
     target = args.to or (0.3 if args.short else 0.67)
@@ -59,34 +69,36 @@ def main():
     # stops at the first communication point past the target d/D
     stop_time = (target + 0.5) * diameter / velocity + 1.0
 
-    start_values = {"scene": args.scene}
-    if spacing:
-        start_values["spacing"] = spacing
+    start_values = {"spacing": spacing} if spacing else {}
     signal = np.array([(0.0, velocity, 0.0)],
                       dtype=[("time", np.float64), ("velocity", np.float64), ("load", np.float64)])
 
-    print(f"{args.fmu}: scene {args.scene}, spacing {spacing or 'of the scene'}, {velocity} m/s, to d/D = {target}")
+    label = md.modelName
+    print(f"{fmu}: {label} (D = {diameter} m), spacing {spacing or 'of the scene'}, {velocity} m/s, to d/D = {target}")
     t0 = time.time()
 
     def below_target(_time, recorder):
         # False stops the run: the last recorded d/D has reached the target
-        k = [c[0] for c in recorder.cols].index("penetration")
-        return not recorder.rows or recorder.rows[-1][k] / diameter < target
+        k = [c[0] for c in recorder.cols].index("penetration_over_diameter")
+        return not recorder.rows or recorder.rows[-1][k] < target
 
-    r = simulate_fmu(args.fmu, start_time=0.0, stop_time=stop_time, output_interval=args.step, input=signal,
+    r = simulate_fmu(fmu, start_time=0.0, stop_time=stop_time, output_interval=args.step, input=signal,
                      start_values=start_values, output=OUTPUTS, step_finished=below_target)
     wall = time.time() - t0
-    dd = r["penetration"] / diameter
+    dd = r["penetration_over_diameter"]
     print(f"{len(r)} rows in {wall:.1f} s wall; last d/D = {dd[-1]:.3f}, "
           f"resistance {r['resistance'][-1] / 1e3:.1f} kPa")
+    if dd[-1] < target:
+        print(f"warning: stopped at d/D = {dd[-1]:.3f} before the target {target} (stop time {stop_time:.1f} s)")
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "penetration.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["time [s]", "penetration_over_diameter [-]"] + [f"{n} [{UNITS[n]}]" for n in OUTPUTS])
-        for row, d in zip(r, dd):
-            w.writerow([repr(float(row[0])), repr(float(d))] + [repr(float(x)) for x in list(row)[1:]])
+        w.writerow(["time [s]"] + [f"{n} [{UNITS[n]}]" for n in OUTPUTS])
+        # by name: FMPy orders the result's columns as the model description does
+        for i in range(len(r)):
+            w.writerow([repr(float(r["time"][i]))] + [repr(float(r[n][i])) for n in OUTPUTS])
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -105,7 +117,7 @@ def main():
     b.legend()
     for ax in (a, b):
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"Spudcan.fmu, scene {args.scene}, {velocity} m/s (FMPy master)")
+    fig.suptitle(f"{label}.fmu, {velocity} m/s (FMPy master)")
     fig.tight_layout()
     fig.savefig(out / "penetration.png", dpi=120)
     print(f"wrote {out / 'penetration.csv'} and {out / 'penetration.png'}")

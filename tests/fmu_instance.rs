@@ -120,13 +120,17 @@ fn start_values_come_from_the_scene() {
     assert_eq!(f.real("diameter"), diameter);
     assert_eq!(f.real("velocity"), velocity);
     assert_eq!(f.real("interface_friction"), body.soil_friction);
-    // unset damping is critical damping 2 sqrt(E D m) and follows the parameters it depends on
+    // the damping is a calculated parameter: the ratio (start 1, critical) times
+    // 2 sqrt(E D m), following the parameters it depends on
     let e = soil.youngs_modulus_pa;
+    assert_eq!(f.real("spudcan_damping_ratio"), 1.0);
     assert_eq!(f.real("spudcan_damping"), 2.0 * (e * diameter * 1.0e5).sqrt());
     assert_eq!(f.set_real("spudcan_mass", 4.0e5), Status::Ok);
     assert_eq!(f.real("spudcan_damping"), 2.0 * (e * diameter * 4.0e5).sqrt());
-    assert_eq!(f.set_real("spudcan_damping", 1.0e6), Status::Ok);
-    assert_eq!(f.real("spudcan_damping"), 1.0e6);
+    assert_eq!(f.set_real("spudcan_damping_ratio", 0.5), Status::Ok);
+    assert_eq!(f.real("spudcan_damping"), 0.5 * 2.0 * (e * diameter * 4.0e5).sqrt());
+    assert_eq!(f.set_real("spudcan_damping", 1.0e6), Status::Error);
+    assert!(f.logged("`spudcan_damping` is a calculated parameter (computed from the parameters) and cannot be set; set spudcan_damping_ratio"), "{:#?}", f.log);
 }
 
 #[test]
@@ -145,7 +149,7 @@ fn out_of_range_soil_parameters_name_variable_and_range() {
         ("porosity", 1.5, "porosity (scene key soil.porosity) = 1.5: must be in (0, 1)"),
         ("diameter", 30.0, "diameter (scene key bodies[0].shape.diameter_m) = 30: D/2 must not exceed"),
         ("spudcan_mass", -1.0, "spudcan_mass (scene key bodies[0].motion.mass_kg) = -1: must be > 0"),
-        ("spudcan_damping", -1.0, "spudcan_damping (scene key bodies[0].motion.damping_n_s_m) = -1: must be ≥ 0"),
+        ("spudcan_damping_ratio", -1.0, "spudcan_damping_ratio (scene key bodies[0].motion.damping_n_s_m) = -1: must be ≥ 0"),
     ] {
         let mut f = Fmu::new("range");
         assert_eq!(f.set_real(name, value), Status::Ok);
@@ -188,9 +192,8 @@ fn a_fixed_parameter_set_again_to_its_value_is_a_warning() {
     assert_eq!(f.set_real("friction_angle", 31.5), Status::Warning, "{:#?}", f.log);
     assert!(f.logged("`friction_angle` is a fixed parameter, set after initialisation to the value it has (31.5); nothing changes"), "{:#?}", f.log);
     assert_eq!(f.set_real("spacing", 0.4), Status::Warning, "{:#?}", f.log);
-    // the derived damping reads back as what load control would use, and writing that back is no change either
-    let c = f.real("spudcan_damping");
-    assert_eq!(f.set_real("spudcan_damping", c), Status::Warning, "{:#?}", f.log);
+    let r = f.real("spudcan_damping_ratio");
+    assert_eq!(f.set_real("spudcan_damping_ratio", r), Status::Warning, "{:#?}", f.log);
     let lc = vr("load_control");
     assert_eq!(f.call(Call::SetBoolean, |i| i.set_boolean(&[lc], &[false])), Status::Warning, "{:#?}", f.log);
     assert_eq!(f.inst.state(), State::StepComplete);
@@ -233,22 +236,84 @@ fn inputs_must_be_finite() {
     assert!(f.logged("`velocity` = NaN: must be a finite number"), "{:#?}", f.log);
 }
 
-#[test]
-fn scene_parameter_resolves_builtins_and_paths() {
-    let mut f = Fmu::new("scene");
-    let scene = by_name("scene").unwrap().vr;
-    // a built-in that is not packaged in these resources
-    assert_eq!(f.call(Call::SetString, |i| i.set_string(&[scene], &[Some("clay")])), Status::Error);
-    assert!(f.logged("the built-in scene clay.toml is not packaged in this FMU (resources has: sand.toml)"), "{:#?}", f.log);
+/// A resources folder as fmu-build packs the clay FMU: clay.toml and an fmu.toml naming it.
+fn clay_resources(tag: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fmu_instance_{tag}_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(root().join("examples/scenes/spudcan_clay.toml"), dir.join("clay.toml")).unwrap();
+    let cfg = mudline::fmi::FmuConfig { scene: "clay.toml".into() }.to_toml();
+    std::fs::write(dir.join(mudline::fmi::FMU_CONFIG_FILE), cfg).unwrap();
+    dir
+}
 
-    let mut f = Fmu::new("scene2");
-    let abs = root().join("examples/scenes/spudcan_sand.toml");
-    let abs = abs.to_str().unwrap();
-    assert_eq!(f.call(Call::SetString, |i| i.set_string(&[scene], &[Some(abs)])), Status::Ok, "{:#?}", f.log);
-    // relative to the resources folder
-    assert_eq!(f.call(Call::SetString, |i| i.set_string(&[scene], &[Some("./sand.toml")])), Status::Ok, "{:#?}", f.log);
-    assert_eq!(f.call(Call::SetString, |i| i.set_string(&[scene], &[Some("missing.toml")])), Status::Error);
-    assert!(f.logged("missing.toml: file: cannot read"), "{:#?}", f.log);
+fn clay(tag: &str) -> Fmu {
+    let res = uri(&clay_resources(tag));
+    let g = guid();
+    let inst = Instance::instantiate(&InstantiateArgs {
+        instance_name: Some("clay"),
+        co_simulation: true,
+        guid: Some(&g),
+        resource_location: Some(&res),
+        logging_on: false,
+    })
+    .expect("instantiate");
+    let mut f = Fmu { inst, log: Vec::new() };
+    f.drain();
+    f
+}
+
+/// Issue 22, item 7: the FMU runs the scene its fmu.toml names, and every
+/// start value is that scene's: writing them all gives the run of writing none.
+#[test]
+fn every_start_value_written_gives_the_scenes_own_run() {
+    let path = root().join("examples/scenes/spudcan_clay.toml");
+    let s = mudline::fmi::setup::SpudcanScene::new(mudline::Scene::from_file(&path).unwrap(), path).unwrap();
+    let mut a = clay("clay_a");
+    assert_eq!(a.call(Call::EnterInitializationMode, |i| i.enter_initialization_mode()), Status::Ok);
+    assert_eq!(a.real("diameter"), 12.5);
+    assert_eq!(a.real("friction_angle"), 23.0);
+    assert_eq!(a.real("velocity"), 0.5);
+    let mut b = clay("clay_b");
+    for v in mudline::fmi::variables::VARIABLES.iter().filter(|v| v.has_start()) {
+        let st = mudline::fmi::variables::start_value(v.id, &s).unwrap();
+        let r = match st {
+            mudline::fmi::variables::Value::Real(x) => b.call(Call::SetReal, |i| i.set_real(&[v.vr], &[x])),
+            mudline::fmi::variables::Value::Boolean(x) => b.call(Call::SetBoolean, |i| i.set_boolean(&[v.vr], &[x])),
+            other => panic!("{}: {other:?}", v.name),
+        };
+        assert_eq!(r, Status::Ok, "{}: {:#?}", v.name, b.log);
+    }
+    for f in [&mut a, &mut b] {
+        if f.inst.state() == State::Instantiated {
+            assert_eq!(f.call(Call::EnterInitializationMode, |i| i.enter_initialization_mode()), Status::Ok);
+        }
+        assert_eq!(f.call(Call::ExitInitializationMode, |i| i.exit_initialization_mode()), Status::Ok, "{:#?}", f.log);
+    }
+    let mut t = 0.0;
+    for _ in 0..3 {
+        assert_eq!(a.step(t, 0.05), Status::Ok, "{:#?}", a.log);
+        assert_eq!(b.step(t, 0.05), Status::Ok, "{:#?}", b.log);
+        t += 0.05;
+        assert_eq!(bits(&[a.outputs()]), bits(&[b.outputs()]));
+    }
+}
+
+/// A state of the sand FMU is refused by the clay FMU, which goes on.
+#[test]
+fn a_state_of_another_scenes_fmu_is_refused() {
+    let mut sand = Fmu::new("sand_state");
+    assert_eq!(sand.init(0.5), Status::Ok, "{:#?}", sand.log);
+    let st = sand.inst.get_fmu_state();
+    let bytes = sand.inst.serialize_fmu_state(&st).unwrap();
+    let mut c = clay("clay_state");
+    assert_eq!(c.init(1.0), Status::Ok, "{:#?}", c.log);
+    let own = c.inst.get_fmu_state();
+    let st = c.inst.deserialize_fmu_state(&bytes).expect("well-formed bytes");
+    assert_eq!(c.call(Call::SetFmuState, |i| i.set_fmu_state(&st)), Status::Error);
+    assert!(c.logged("it is a state of the FMU of scene `sand`; this FMU runs scene `clay.toml`"), "{:#?}", c.log);
+    assert_eq!(c.call(Call::SetFmuState, |i| i.set_fmu_state(&own)), Status::Ok, "{:#?}", c.log);
+    assert_eq!(c.step(0.0, 0.05), Status::Ok, "{:#?}", c.log);
+    assert_eq!(c.real("diameter"), 12.5);
 }
 
 /// Issue 22, item 8: an undeclared log category is ignored with fmi2Warning

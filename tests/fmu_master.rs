@@ -138,16 +138,20 @@ fn wrong_call_order_and_negative_spacing() {
 fn get_string_and_boolean() {
     let mut s = Slave::new("strings");
     assert_eq!(s.init(SPACING), OK);
-    let vr = [by_name("scene").unwrap().vr];
+    // the FMU has no String variable: asking for one by a Real's reference is an error
+    let vr = [by_name("spacing").unwrap().vr];
     let mut p: [*const c_char; 1] = [null()];
     let bvr = [by_name("load_control").unwrap().vr];
     let mut b = [7 as sys::fmi2Boolean];
     let ivr = [by_name("particle_count").unwrap().vr];
     let mut n = [0 as sys::fmi2Integer];
-    // SAFETY: arrays of length one; the returned string is read before the next call.
+    // SAFETY: arrays of length one.
     unsafe {
-        assert_eq!((s.lib.fmi2GetString)(s.c, vr.as_ptr(), 1, p.as_mut_ptr()), OK);
-        assert_eq!(CStr::from_ptr(p[0]).to_str().unwrap(), "sand");
+        assert_eq!((s.lib.fmi2GetString)(s.c, vr.as_ptr(), 1, p.as_mut_ptr()), ERROR);
+        assert!(s.logged("value reference 2 is `spacing`, a Real variable, not String"), "{:#?}", s.messages());
+        // (the error put the instance in the error state)
+        assert_eq!((s.lib.fmi2Reset)(s.c), OK);
+        assert_eq!(s.init(SPACING), OK);
         assert_eq!((s.lib.fmi2GetBoolean)(s.c, bvr.as_ptr(), 1, b.as_mut_ptr()), OK);
         assert_eq!((s.lib.fmi2GetInteger)(s.c, ivr.as_ptr(), 1, n.as_mut_ptr()), OK);
     }

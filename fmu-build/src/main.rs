@@ -1,15 +1,22 @@
 //! `cargo run --release -p fmu-build [-- --scene FILE --out FILE.fmu]`
 //!
-//! Builds the release cdylib of the mudline package and packs `Spudcan.fmu`:
+//! Builds the release cdylib of the mudline package and packs one FMU per
+//! scene: by default `Spudcan.fmu` (the sand scene) and `SpudcanClay.fmu`
+//! (the clay scene, when examples/scenes/spudcan_clay.toml exists), or one
+//! FMU for `--scene FILE`. Each holds
 //!
 //! ```text
-//! modelDescription.xml            rendered from src/fmi/variables.rs, start values from the selected scene
+//! modelDescription.xml            rendered from src/fmi/variables.rs, start values from its scene
 //! binaries/linux64/Spudcan.so     libmudline.so, renamed
-//! resources/sand.toml, clay.toml  the built-in scenes (clay when examples/scenes/spudcan_clay.toml exists)
-//! resources/<scene>.toml          the selected scene, when it is not a built-in one
-//! resources/fmu.toml              names the default scene
+//! resources/<scene>.toml          its scene (sand.toml, clay.toml, or the --scene file)
+//! resources/fmu.toml              names that scene
 //! documentation/index.html        variables, units, modes
 //! ```
+//!
+//! One FMU per scene because FMI 2.0 has no start value that depends on
+//! another parameter: with a `scene` parameter, a master writing every start
+//! value of the XML (which is legal) would run the chosen scene with another
+//! scene's soil.
 
 use clap::Parser;
 use mudline::fmi::model_description::{documentation_html, render};
@@ -21,14 +28,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 #[derive(Parser)]
-#[command(name = "fmu-build", about = "Builds the Spudcan FMU (FMI 2.0 Co-Simulation)")]
+#[command(name = "fmu-build", about = "Builds the spudcan FMUs (FMI 2.0 Co-Simulation), one per scene")]
 struct Args {
-    /// Scene the FMU runs by default and takes its start values from
-    /// (default: the built-in sand scene, examples/scenes/spudcan_sand.toml).
+    /// Build one FMU for this scene file instead of the built-in ones (its
+    /// parameters' start values are this scene's).
     #[arg(long)]
     scene: Option<PathBuf>,
-    /// Where to write the FMU (default: <target>/fmu/Spudcan.fmu).
-    #[arg(long)]
+    /// Where to write the FMU of --scene (default: <target>/fmu/<file stem>.fmu).
+    #[arg(long, requires = "scene")]
     out: Option<PathBuf>,
     /// Use the cdylib already in <target>/release instead of running cargo build.
     #[arg(long)]
@@ -37,14 +44,35 @@ struct Args {
     /// with `strip --strip-debug`, which keeps the symbol table).
     #[arg(long)]
     keep_debug: bool,
-    /// Rewrite the committed modelDescription/modelDescription.xml (rendered with
-    /// the built-in sand scene) and exit.
+    /// Rewrite the committed model descriptions (modelDescription/) and exit.
     #[arg(long)]
     update_model_description: bool,
 }
 
-/// Built-in scenes: name in the FMU, file in the repository.
-const BUILTINS: &[(&str, &str)] = &[("sand", "examples/scenes/spudcan_sand.toml"), ("clay", "examples/scenes/spudcan_clay.toml")];
+/// Built-in scenes: FMU (model name and file stem), name in the FMU's resources, file in the repository.
+const BUILTINS: &[(&str, &str, &str)] = &[
+    ("Spudcan", "sand", "examples/scenes/spudcan_sand.toml"),
+    ("SpudcanClay", "clay", "examples/scenes/spudcan_clay.toml"),
+];
+
+/// The committed model description of a built-in FMU.
+fn committed_path(root: &Path, model: &str) -> PathBuf {
+    if model == BUILTINS[0].0 {
+        root.join("modelDescription/modelDescription.xml")
+    } else {
+        root.join(format!("modelDescription/{model}.xml"))
+    }
+}
+
+/// One FMU to pack.
+struct Fmu {
+    model: String,
+    /// The scene's name in resources (without .toml).
+    name: String,
+    scene: SpudcanScene,
+    source: Vec<u8>,
+    out: PathBuf,
+}
 
 fn main() -> ExitCode {
     match run(Args::parse()) {
@@ -65,25 +93,61 @@ fn read_scene(path: &Path) -> Result<SpudcanScene, String> {
     SpudcanScene::new(scene, path.to_path_buf())
 }
 
-/// The committed model description: the table rendered with the built-in sand scene.
-pub fn committed_model_description(root: &Path) -> Result<String, String> {
-    let sand = read_scene(&root.join(BUILTINS[0].1))?;
-    Ok(render(BUILTINS[0].0, &sand))
-}
-
 fn run(args: Args) -> Result<(), String> {
     let root = root();
-    let md_path = root.join("modelDescription/modelDescription.xml");
     if args.update_model_description {
-        let xml = committed_model_description(&root)?;
-        std::fs::create_dir_all(md_path.parent().unwrap()).map_err(|e| e.to_string())?;
-        std::fs::write(&md_path, xml).map_err(|e| format!("{}: {e}", md_path.display()))?;
-        eprintln!("fmu-build: wrote {}", md_path.display());
+        for (model, _, file) in BUILTINS {
+            let path = root.join(file);
+            if !path.is_file() {
+                continue;
+            }
+            let xml = render(model, &read_scene(&path)?);
+            let md = committed_path(&root, model);
+            std::fs::create_dir_all(md.parent().unwrap()).map_err(|e| e.to_string())?;
+            std::fs::write(&md, xml).map_err(|e| format!("{}: {e}", md.display()))?;
+            eprintln!("fmu-build: wrote {}", md.display());
+        }
         return Ok(());
     }
 
     let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"));
     let target = if target.is_absolute() { target } else { root.join(target) };
+    let mut fmus = Vec::new();
+    match &args.scene {
+        None => {
+            for (model, name, file) in BUILTINS {
+                let path = root.join(file);
+                if !path.is_file() {
+                    eprintln!("fmu-build: note: built-in scene `{name}` ({file}) does not exist; {model}.fmu not built");
+                    continue;
+                }
+                let scene = read_scene(&path).map_err(|e| format!("built-in scene `{name}`: {e}"))?;
+                let out = target.join("fmu").join(format!("{model}.fmu"));
+                fmus.push(Fmu { model: model.to_string(), name: name.to_string(), scene, source: read(&path)?, out });
+            }
+        }
+        Some(p) => {
+            let scene = read_scene(p)?;
+            let stem = p
+                .file_stem()
+                .and_then(|n| n.to_str())
+                .ok_or_else(|| format!("{}: needs a UTF-8 file name", p.display()))?
+                .to_string();
+            if p.extension().and_then(|e| e.to_str()) != Some("toml") {
+                return Err(format!("--scene {}: the file name must end in .toml", p.display()));
+            }
+            if format!("{stem}.toml") == FMU_CONFIG_FILE {
+                return Err(format!("--scene {}: the name {FMU_CONFIG_FILE} is reserved in the FMU's resources; rename the file", p.display()));
+            }
+            let out = args.out.clone().unwrap_or_else(|| target.join("fmu").join(format!("{stem}.fmu")));
+            let model = out.file_stem().and_then(|n| n.to_str()).unwrap_or(MODEL_IDENTIFIER).to_string();
+            fmus.push(Fmu { model, name: stem, scene, source: read(p)?, out });
+        }
+    }
+    if fmus.is_empty() {
+        return Err("no scene to build an FMU for".into());
+    }
+
     if !args.no_build {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         // with fmu-build selected too, features unify as in `cargo run -p
@@ -105,95 +169,50 @@ fn run(args: Args) -> Result<(), String> {
     }
     let binary = if args.keep_debug { read(&lib)? } else { strip_debug(&lib, &target)? };
 
-    // Scenes: the built-ins that exist, plus the selected one.
-    let mut resources: Vec<(String, Vec<u8>)> = Vec::new();
-    let mut packaged = Vec::new();
-    for (name, file) in BUILTINS {
-        let path = root.join(file);
-        if !path.is_file() {
-            eprintln!("fmu-build: note: built-in scene `{name}` ({file}) does not exist; not packaged");
-            continue;
-        }
-        read_scene(&path).map_err(|e| format!("built-in scene `{name}`: {e}"))?;
-        resources.push((format!("{name}.toml"), read(&path)?));
-        packaged.push(format!("{name}.toml"));
-    }
-    let (default_scene, selected) = match &args.scene {
-        None => {
-            let path = root.join(BUILTINS[0].1);
-            (BUILTINS[0].0.to_string(), read_scene(&path)?)
-        }
-        Some(p) => {
-            let sel = read_scene(p)?;
-            let canon = std::fs::canonicalize(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let builtin = BUILTINS
-                .iter()
-                .find(|(_, f)| std::fs::canonicalize(root.join(f)).map(|c| c == canon).unwrap_or(false));
-            match builtin {
-                Some((name, _)) => (name.to_string(), sel),
-                None => {
-                    let file_name = p
-                        .file_name()
-                        .and_then(|n| n.to_str())
-                        .ok_or_else(|| format!("{}: needs a UTF-8 file name", p.display()))?
-                        .to_string();
-                    if !file_name.ends_with(".toml") {
-                        return Err(format!("--scene {}: the file name must end in .toml", p.display()));
-                    }
-                    if packaged.contains(&file_name) || file_name == FMU_CONFIG_FILE || BUILTINS.iter().any(|(n, _)| format!("{n}.toml") == file_name) {
-                        return Err(format!("--scene {}: the name {file_name} is reserved in the FMU's resources; rename the file", p.display()));
-                    }
-                    resources.push((file_name.clone(), read(p)?));
-                    packaged.push(file_name.clone());
-                    (file_name, sel)
-                }
+    for f in &fmus {
+        let xml = render(&f.model, &f.scene);
+        if args.scene.is_none() {
+            let md = committed_path(&root, &f.model);
+            if std::fs::read_to_string(&md).unwrap_or_default() != xml {
+                eprintln!(
+                    "fmu-build: warning: {} differs from the variable table; run `cargo run -p fmu-build -- --update-model-description` and commit it",
+                    md.display()
+                );
             }
         }
-    };
-    let xml = render(&default_scene, &selected);
-    if args.scene.is_none() {
-        let committed = std::fs::read_to_string(&md_path).unwrap_or_default();
-        if committed != xml {
-            eprintln!(
-                "fmu-build: warning: {} differs from the variable table; run `cargo run -p fmu-build -- --update-model-description` and commit it",
-                md_path.display()
-            );
-        }
+        let scene_file = format!("{}.toml", f.name);
+        let config = FmuConfig { scene: scene_file.clone() }.to_toml();
+        let docs = documentation_html(&f.model, &scene_file, &f.scene);
+        pack(&f.out, &[
+            ("modelDescription.xml".to_string(), xml.into_bytes(), 0o644),
+            (format!("binaries/{platform}/{MODEL_IDENTIFIER}.{ext}"), binary.clone(), 0o755),
+            (format!("resources/{scene_file}"), f.source.clone(), 0o644),
+            (format!("resources/{FMU_CONFIG_FILE}"), config.into_bytes(), 0o644),
+            ("documentation/index.html".to_string(), docs.into_bytes(), 0o644),
+        ])?;
+        let size = std::fs::metadata(&f.out).map(|m| m.len()).unwrap_or(0);
+        eprintln!("fmu-build: wrote {} ({:.1} MiB; scene {scene_file})", f.out.display(), size as f64 / 1048576.0);
     }
-    let config = FmuConfig { default_scene: default_scene.clone() }.to_toml();
-    let docs = documentation_html(&default_scene, &selected, &packaged);
+    Ok(())
+}
 
-    let out = args.out.clone().unwrap_or_else(|| target.join("fmu").join(format!("{MODEL_IDENTIFIER}.fmu")));
+/// Writes a zip with fixed timestamps (the same inputs give the same bytes).
+fn pack(out: &Path, files: &[(String, Vec<u8>, u32)]) -> Result<(), String> {
     if let Some(dir) = out.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         }
     }
-    let file = std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
-        .last_modified_time(zip::DateTime::default())
-        .unix_permissions(0o644);
-    let mut add = |name: &str, data: &[u8], mode: u32| -> Result<(), String> {
-        zip.start_file(name, opts.unix_permissions(mode)).map_err(|e| format!("{name}: {e}"))?;
-        zip.write_all(data).map_err(|e| format!("{name}: {e}"))
-    };
-    add("modelDescription.xml", xml.as_bytes(), 0o644)?;
-    add(&format!("binaries/{platform}/{MODEL_IDENTIFIER}.{ext}"), &binary, 0o755)?;
-    for (name, data) in &resources {
-        add(&format!("resources/{name}"), data, 0o644)?;
+        .last_modified_time(zip::DateTime::default());
+    for (name, data, mode) in files {
+        zip.start_file(name.as_str(), opts.unix_permissions(*mode)).map_err(|e| format!("{name}: {e}"))?;
+        zip.write_all(data).map_err(|e| format!("{name}: {e}"))?;
     }
-    add(&format!("resources/{FMU_CONFIG_FILE}"), config.as_bytes(), 0o644)?;
-    add("documentation/index.html", docs.as_bytes(), 0o644)?;
     zip.finish().map_err(|e| format!("{}: {e}", out.display()))?;
-    let size = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
-    eprintln!(
-        "fmu-build: wrote {} ({:.1} MiB; default scene `{default_scene}`; resources: {})",
-        out.display(),
-        size as f64 / 1048576.0,
-        packaged.join(", ")
-    );
     Ok(())
 }
 

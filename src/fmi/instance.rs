@@ -74,7 +74,7 @@ pub struct Instance {
     /// Enabled log categories (bits of [`LogCategory::bit`]).
     categories: u8,
     messages: Vec<Message>,
-    default_scene: String,
+    /// The scene this FMU runs (named by its resources/fmu.toml).
     scene_name: String,
     base: Result<SpudcanScene, String>,
     overrides: Overrides,
@@ -124,8 +124,7 @@ impl Instance {
             state: State::Instantiated,
             categories: 0,
             messages: Vec::new(),
-            default_scene: super::DEFAULT_SCENE.to_string(),
-            scene_name: String::new(),
+            scene_name: super::DEFAULT_SCENE.to_string(),
             base: Err(String::new()),
             overrides: Overrides::default(),
             velocity: 0.0,
@@ -163,7 +162,7 @@ impl Instance {
             let cfg = res.join(FMU_CONFIG_FILE);
             if cfg.is_file() {
                 match std::fs::read_to_string(&cfg).map_err(|e| e.to_string()).and_then(|t| FmuConfig::from_toml(&t)) {
-                    Ok(c) => inst.default_scene = c.default_scene,
+                    Ok(c) => inst.scene_name = c.scene,
                     Err(e) => inst.warn(format!("fmi2Instantiate: {}: {e}", cfg.display())),
                 }
             }
@@ -177,13 +176,12 @@ impl Instance {
         Ok(inst)
     }
 
-    /// Parameters and inputs back to their start values (the default scene's).
+    /// Parameters and inputs back to their start values (the scene's).
     fn set_defaults(&mut self) {
-        self.scene_name = self.default_scene.clone();
         self.base = load_scene(&self.scene_name, self.resources.as_deref());
         if let Err(e) = &self.base {
             let e = e.clone();
-            self.warn(format!("default scene: {e}; set the `scene` parameter before initialisation"));
+            self.warn(format!("the FMU's scene: {e}"));
         }
         self.overrides = Overrides::default();
         self.velocity = self.input_start(Id::Velocity);
@@ -196,7 +194,7 @@ impl Instance {
 
     fn input_start(&self, id: Id) -> f64 {
         match &self.base {
-            Ok(s) => match start_value(id, &self.scene_name, s) {
+            Ok(s) => match start_value(id, s) {
                 Some(Value::Real(v)) => v,
                 _ => 0.0,
             },
@@ -490,7 +488,6 @@ impl Instance {
 
     fn parameter_value(&mut self, f: &str, v: &Variable) -> Result<Value, Status> {
         match (v.id, v.ty) {
-            (Id::Scene, _) => return Ok(Value::String(self.scene_name.clone())),
             (Id::LoadControl, _) if self.overrides.load_control.is_some() => {
                 return Ok(Value::Boolean(self.overrides.load_control.unwrap_or(false)))
             }
@@ -503,7 +500,7 @@ impl Instance {
         }
         match &self.base {
             Ok(s) if v.id == Id::SpudcanDamping => Ok(Value::Real(effective_damping(s, &self.overrides))),
-            Ok(s) => Ok(start_value(v.id, &self.scene_name, s).expect("parameters have start values")),
+            Ok(s) => Ok(start_value(v.id, s).expect("parameters have start values")),
             Err(e) => {
                 let e = e.clone();
                 Err(self.error(format!("{f}: `{}` takes its value from the scene, which is not available: {e}", v.name)))
@@ -514,7 +511,7 @@ impl Instance {
     /// Value of any variable (outputs are computed on demand in initialisation mode).
     fn value(&mut self, f: &str, v: &'static Variable) -> Result<Value, Status> {
         match v.causality {
-            Causality::Parameter => self.parameter_value(f, v),
+            Causality::Parameter | Causality::CalculatedParameter => self.parameter_value(f, v),
             Causality::Input => Ok(Value::Real(if v.id == Id::Velocity { self.velocity } else { self.load })),
             Causality::Output => {
                 if self.state == State::InitializationMode {
@@ -604,6 +601,11 @@ impl Instance {
     fn settable(&mut self, f: &str, v: &'static Variable, new: &Value) -> Result<bool, Status> {
         match v.causality {
             Causality::Output => Err(self.error(format!("{f}: `{}` is an output and cannot be set", v.name))),
+            Causality::CalculatedParameter => Err(self.error(format!(
+                "{f}: `{}` is a calculated parameter (computed from the parameters) and cannot be set{}",
+                v.name,
+                if v.id == Id::SpudcanDamping { "; set spudcan_damping_ratio" } else { "" }
+            ))),
             Causality::Parameter if !matches!(self.state, State::Instantiated | State::InitializationMode) => {
                 let now = self.parameter_value(f, v)?;
                 if &now == new {
@@ -710,16 +712,6 @@ impl Instance {
                 }
                 Err(s) => return s,
             }
-            if v.id == Id::Scene {
-                match load_scene(x, self.resources.as_deref()) {
-                    Ok(s) => {
-                        self.event(format!("scene \"{x}\" read from {}", s.source.display()));
-                        self.scene_name = x.to_string();
-                        self.base = Ok(s);
-                    }
-                    Err(e) => return self.error(format!("fmi2SetString: {e}")),
-                }
-            }
         }
         status
     }
@@ -766,7 +758,13 @@ impl Instance {
         if let Err(e) = check_fmu_state(st) {
             return self.error(format!("{F}: the state is refused: {e}"));
         }
-        let base = if st.scene_name == self.scene_name && self.base.is_ok() {
+        if st.scene_name != self.scene_name {
+            return self.error(format!(
+                "{F}: the state is refused: it is a state of the FMU of scene `{}`; this FMU runs scene `{}`",
+                st.scene_name, self.scene_name
+            ));
+        }
+        let base = if self.base.is_ok() {
             None
         } else {
             match load_scene(&st.scene_name, self.resources.as_deref()) {
@@ -803,7 +801,6 @@ impl Instance {
         // from here on the state is taken
         if let Some(b) = base {
             self.base = Ok(b);
-            self.scene_name = st.scene_name.clone();
         }
         if fresh.is_some() {
             self.run = fresh;
@@ -940,6 +937,7 @@ fn compute_outputs(sim: &Simulation, body: usize) -> Vec<f64> {
     outputs()
         .map(|v| match v.id {
             Id::Penetration => probes::spudcan(sim, body, Q::Penetration),
+            Id::PenetrationOverDiameter => probes::spudcan(sim, body, Q::PenetrationOverDiameter),
             Id::TipDepth => probes::spudcan(sim, body, Q::TipDepth),
             Id::ResistanceForce => probes::spudcan(sim, body, Q::ResistanceForce),
             Id::Resistance => probes::spudcan(sim, body, Q::Resistance),

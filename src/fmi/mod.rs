@@ -8,7 +8,7 @@
 //!   causality, start values);
 //! - [`model_description`]: `modelDescription.xml`, the GUID and the HTML
 //!   documentation, rendered from the table;
-//! - [`setup`]: the `scene` parameter, parameter overrides, the spudcan's motion law;
+//! - [`setup`]: the FMU's scene (named by `resources/fmu.toml`), parameter overrides, the spudcan's motion law;
 //! - [`machine`]: the standard's state machine and status escalation;
 //! - [`memory`]: whether a scene's simulation fits in memory, decided before it is built;
 //! - [`instance`]: one instance in safe Rust;
@@ -34,19 +34,19 @@ pub mod fmi2;
 /// `modelIdentifier`: the binary is `binaries/<platform>/Spudcan.so`.
 pub const MODEL_IDENTIFIER: &str = "Spudcan";
 
-/// The scene an FMU uses when `resources/fmu.toml` does not name one.
+/// The scene an FMU runs when `resources/fmu.toml` does not name one.
 pub const DEFAULT_SCENE: &str = "sand";
 pub const DEFAULT_SCENE_FILE: &str = "sand.toml";
 
-/// File in the FMU's resources naming the default scene (written by fmu-build).
+/// File in the FMU's resources naming its scene (written by fmu-build).
 pub const FMU_CONFIG_FILE: &str = "fmu.toml";
 
 /// Contents of `resources/fmu.toml`.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FmuConfig {
-    /// Value of the `scene` parameter when the master does not set it.
-    pub default_scene: String,
+    /// The scene the FMU runs: a file in its resources (`sand.toml`), or a built-in name (`sand`).
+    pub scene: String,
 }
 
 impl FmuConfig {
@@ -56,9 +56,9 @@ impl FmuConfig {
 
     pub fn to_toml(&self) -> String {
         format!(
-            "# Written by fmu-build: the scene the FMU runs when the master leaves the `scene` parameter at its start value.\n\
-             default_scene = {}\n",
-            toml::Value::String(self.default_scene.clone())
+            "# Written by fmu-build: the scene this FMU runs (its parameters' start values are this scene's).\n\
+             scene = {}\n",
+            toml::Value::String(self.scene.clone())
         )
     }
 }

@@ -78,20 +78,23 @@ pub fn escape(s: &str) -> String {
     o
 }
 
-/// `modelDescription.xml` with start values from the scene (`scene_name` is
-/// the `scene` parameter's start value).
-pub fn render(scene_name: &str, s: &SpudcanScene) -> String {
+/// `modelDescription.xml` of the FMU `model_name` running scene `s`, whose
+/// values are the parameters' start values.
+pub fn render(model_name: &str, s: &SpudcanScene) -> String {
     let mut x = String::new();
     let sim = &s.scene.simulation;
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     x.push_str("<fmiModelDescription\n");
-    let desc = "Spudcan penetration into saturated soil (two-phase SPH, mudline): velocity or load in, \
-                penetration resistance and pore pressure out";
+    let desc = format!(
+        "Spudcan penetration into saturated soil (two-phase SPH, mudline), scene: {}. Velocity or load in, \
+         penetration resistance and pore pressure out",
+        s.scene.simulation.description
+    );
     for (k, v) in [
         ("fmiVersion", "2.0".to_string()),
-        ("modelName", MODEL_IDENTIFIER.to_string()),
+        ("modelName", model_name.to_string()),
         ("guid", guid()),
-        ("description", desc.to_string()),
+        ("description", desc),
         ("author", "mudline developers".to_string()),
         ("version", env!("CARGO_PKG_VERSION").to_string()),
         ("license", env!("CARGO_PKG_LICENSE").to_string()),
@@ -166,7 +169,7 @@ pub fn render(scene_name: &str, s: &SpudcanScene) -> String {
             }
         }
         if v.has_start() {
-            let start = start_value(v.id, scene_name, s).expect("parameters and inputs have start values");
+            let start = start_value(v.id, s).expect("parameters and inputs have start values");
             let _ = write!(x, " start=\"{}\"", escape(&start.xml()));
         }
         x.push_str("/>\n    </ScalarVariable>\n");
@@ -179,7 +182,8 @@ pub fn render(scene_name: &str, s: &SpudcanScene) -> String {
         let _ = writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", index_of(v.id));
     }
     x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-    for v in outputs() {
+    // outputs and calculated parameters, in index order
+    for v in VARIABLES.iter().filter(|v| matches!(v.causality, Causality::Output | Causality::CalculatedParameter)) {
         let _ = writeln!(x, "      <Unknown index=\"{}\"/>", index_of(v.id));
     }
     x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
@@ -194,10 +198,11 @@ fn describe(v: &super::variables::Variable) -> String {
     }
 }
 
-/// `documentation/index.html`: variables, units, modes, state handling.
-pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String]) -> String {
+/// `documentation/index.html` of the FMU `model_name` running the scene in
+/// `resources/<scene_file>`: variables, units, modes, state handling.
+pub fn documentation_html(model_name: &str, scene_file: &str, s: &SpudcanScene) -> String {
     let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>Spudcan FMU</title>\n");
+    let _ = writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{} FMU</title>", escape(model_name));
     h.push_str(
         "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}\
          table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:left;vertical-align:top}\
@@ -205,29 +210,29 @@ pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String
     );
     let _ = writeln!(
         h,
-        "<h1>Spudcan FMU (FMI 2.0 Co-Simulation)</h1>\n<p>mudline {}: a rigid spudcan pushed into saturated soil, \
+        "<h1>{} FMU (FMI 2.0 Co-Simulation)</h1>\n<p>mudline {}: a rigid spudcan pushed into saturated soil, \
          computed by two-phase SPH (soil and water particles superimposed, coupled by pore pressure and Darcy drag). \
          The FMU is axisymmetric: forces and masses are those of the whole spudcan.</p>",
+        escape(model_name),
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(
         h,
-        "<h2>Scenes</h2>\n<p>The <code>scene</code> parameter names a built-in scene (<code>sand</code>, \
-         <code>clay</code>: <code>resources/&lt;name&gt;.toml</code>) or a scene TOML file, absolute or relative to the \
-         FMU's <code>resources</code> folder. This FMU packages: {}. Its default is <code>{}</code> ({}). \
-         Parameters left at their start values keep the selected scene's values; the start values below are those of \
-         the default scene.</p>",
-        packaged.iter().map(|p| format!("<code>{}</code>", escape(p))).collect::<Vec<_>>().join(", "),
-        escape(scene_name),
+        "<h2>Scene</h2>\n<p>This FMU runs one scene, <code>resources/{}</code> ({}), and its parameters' start values \
+         are that scene's: a parameter left unset and one set to its start value give the same run, so a master that \
+         writes every start value runs this scene unchanged. Other scenes are other FMUs (<code>fmu-build</code> \
+         makes <code>Spudcan.fmu</code> for the sand and <code>SpudcanClay.fmu</code> for the clay, and one for \
+         any scene file with <code>--scene FILE --out NAME.fmu</code>).</p>",
+        escape(scene_file),
         escape(&s.scene.simulation.description)
     );
     h.push_str(
         "<h2>Modes</h2>\n<ul>\n<li><b>Velocity control</b> (<code>load_control = false</code>): the spudcan moves \
          down at the input <code>velocity</code> (downward positive).</li>\n<li><b>Load control</b> \
          (<code>load_control = true</code>): the input <code>load</code> (downward positive) drives the spudcan by \
-         Newton's law with mass <code>spudcan_mass</code> and linear damping <code>spudcan_damping</code> (unless \
-         set: the scene's, or critical damping 2&radic;(E&middot;D&middot;m) against the soil's elastic stiffness \
-         when the scene gives none), speed \
+         Newton's law with mass <code>spudcan_mass</code> and linear damping <code>spudcan_damping</code> = \
+         <code>spudcan_damping_ratio</code> &times; 2&radic;(E&middot;D&middot;m), a fraction of critical damping \
+         against the soil's elastic stiffness (a calculated parameter: it follows E, D and m), speed \
          limited to the scene's <code>max_speed_m_s</code> (default 1 m/s). A scene whose spudcan is load-driven \
          keeps its own law (servo or Newton).</li>\n</ul>\n<p>Inputs are held constant over each communication \
          step; <code>fmi2DoStep(t, H)</code> advances exactly to t + H in CFL-limited solver steps, so any \
@@ -251,7 +256,7 @@ pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String
     h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>unit</th><th>start</th><th>description</th></tr>\n");
     for v in VARIABLES {
         let start = if v.has_start() {
-            start_value(v.id, scene_name, s).map(|x| x.xml()).unwrap_or_default()
+            start_value(v.id, s).map(|x| x.xml()).unwrap_or_default()
         } else {
             String::new()
         };

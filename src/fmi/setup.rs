@@ -1,6 +1,7 @@
-//! From the FMU's parameters to a validated [`Scene`]: resolving the `scene`
-//! parameter, checking that the scene has what the FMU needs, applying the
-//! parameter overrides, and the spudcan's motion law for the inputs.
+//! From the FMU's parameters to a validated [`Scene`]: finding the FMU's scene
+//! (named by `resources/fmu.toml`), checking that it has what the FMU needs,
+//! applying the parameter overrides, and the spudcan's motion law for the
+//! inputs.
 
 use super::variables::{by_id, Id, VARIABLES};
 use crate::scene::{BodySection, LoadMethod, MotionSection, Scene, SceneError, ShapeSection, SoilSection};
@@ -72,12 +73,20 @@ impl SpudcanScene {
         }
     }
 
-    /// The scene's Newton damping when its spudcan is load-driven by Newton's
-    /// law, else [`default_damping`] for the given E, D and mass.
-    pub fn spudcan_damping_n_s_m(&self, youngs_pa: f64, diameter_m: f64, mass_kg: f64) -> f64 {
+    /// The scene's Newton damping as a fraction of critical damping
+    /// ([`critical_damping`] at the scene's E, D and mass) when its spudcan is
+    /// load-driven by Newton's law, else 1 (critical damping).
+    pub fn spudcan_damping_ratio(&self) -> f64 {
         match &self.body().motion {
-            MotionSection::Load { damping_n_s_m, method: LoadMethod::Newton, .. } => *damping_n_s_m,
-            _ => default_damping(youngs_pa, diameter_m, mass_kg),
+            MotionSection::Load { damping_n_s_m, method: LoadMethod::Newton, .. } => {
+                let c = critical_damping(self.soil().youngs_modulus_pa, self.diameter_m(), self.spudcan_mass_kg());
+                if c > 0.0 {
+                    damping_n_s_m / c
+                } else {
+                    0.0
+                }
+            }
+            _ => 1.0,
         }
     }
 
@@ -102,7 +111,7 @@ impl SpudcanScene {
     }
 }
 
-/// Where a `scene` parameter value points: a built-in name (`sand`, `clay`:
+/// Where a scene named in `resources/fmu.toml` is: a built-in name (`sand`, `clay`:
 /// `<resources>/<name>.toml`) or a TOML path, absolute or relative to the
 /// resources folder. The working directory is never used.
 pub fn resolve_scene(value: &str, resources: Option<&Path>) -> Result<PathBuf, String> {
@@ -154,7 +163,7 @@ pub fn packaged_scenes(resources: &Path) -> Vec<String> {
     v
 }
 
-/// Reads and checks the scene a `scene` parameter value names.
+/// Reads and checks the scene `value` names (see [`resolve_scene`]).
 pub fn load_scene(value: &str, resources: Option<&Path>) -> Result<SpudcanScene, String> {
     let path = resolve_scene(value, resources)?;
     let scene = Scene::from_file(&path).map_err(|e| format!("scene = \"{value}\": {e}"))?;
@@ -252,7 +261,11 @@ pub fn configure(base: &SpudcanScene, o: &Overrides, velocity: f64, load: f64) -
     };
     let load_control = o.load_control.unwrap_or(base.load_controlled());
     let mass = real(Id::SpudcanMass, base.spudcan_mass_kg());
-    let damping = o.real(Id::SpudcanDamping).unwrap_or_else(|| base.spudcan_damping_n_s_m(youngs, d_now, mass));
+    let ratio = real(Id::SpudcanDampingRatio, base.spudcan_damping_ratio());
+    if !(ratio.is_finite() && ratio >= 0.0) {
+        return Err(format!("spudcan_damping_ratio (scene key bodies[{bi}].motion.damping_n_s_m) = {ratio}: must be ≥ 0"));
+    }
+    let damping = ratio * critical_damping(youngs, d_now, mass);
     let control = if load_control {
         let law = match &body.motion {
             MotionSection::Load { method, gain, max_speed_m_s, .. } => LoadLaw {
@@ -288,30 +301,26 @@ pub fn configure(base: &SpudcanScene, o: &Overrides, velocity: f64, load: f64) -
         if !(mass.is_finite() && mass > 0.0) {
             return Err(format!("spudcan_mass (scene key bodies[{bi}].motion.mass_kg) = {mass}: must be > 0"));
         }
-        if !(damping.is_finite() && damping >= 0.0) {
-            return Err(format!("spudcan_damping (scene key bodies[{bi}].motion.damping_n_s_m) = {damping}: must be ≥ 0"));
-        }
         Control::Velocity
     };
     scene.validate().map_err(|e| describe(&e, bi, &base.source))?;
     Ok((scene, control))
 }
 
-/// The damping load control uses with these overrides (for reading an unset
-/// `spudcan_damping`: it follows the current E, D and mass).
+/// The damping load control uses with these overrides (`spudcan_damping`,
+/// a calculated parameter: the ratio times critical damping at the current E,
+/// D and mass) [N·s/m].
 pub fn effective_damping(base: &SpudcanScene, o: &Overrides) -> f64 {
-    if let Some(c) = o.real(Id::SpudcanDamping) {
-        return c;
-    }
+    let ratio = o.real(Id::SpudcanDampingRatio).unwrap_or(base.spudcan_damping_ratio());
     let e = o.real(Id::YoungsModulus).unwrap_or(base.soil().youngs_modulus_pa);
     let d = o.real(Id::Diameter).unwrap_or(base.diameter_m());
     let m = o.real(Id::SpudcanMass).unwrap_or(base.spudcan_mass_kg());
-    base.spudcan_damping_n_s_m(e, d, m)
+    ratio * critical_damping(e, d, m)
 }
 
-/// Damping of Newton's law when the scene gives none: critical damping of the
-/// spudcan mass against the soil's elastic stiffness E·D, 2 √(E D m) [N·s/m].
-pub fn default_damping(youngs_pa: f64, diameter_m: f64, mass_kg: f64) -> f64 {
+/// Critical damping of the spudcan mass against the soil's elastic stiffness
+/// E·D, 2 √(E D m) [N·s/m] (0 where that is not a finite number).
+pub fn critical_damping(youngs_pa: f64, diameter_m: f64, mass_kg: f64) -> f64 {
     let c = 2.0 * (youngs_pa * diameter_m * mass_kg).sqrt();
     if c.is_finite() {
         c

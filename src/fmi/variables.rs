@@ -3,8 +3,10 @@
 //! and descriptions. `modelDescription.xml`, the FMU documentation and the
 //! getters/setters of [`super::instance`] are all derived from it.
 //!
-//! Parameters take their start values from the scene the FMU was packaged with
-//! ([`start_value`]); an unset parameter keeps the selected scene's value.
+//! Each FMU runs the one scene it was packaged with (`fmu-build` makes one FMU
+//! per scene); parameters take their start values from that scene
+//! ([`start_value`]), so a parameter left unset and one set to its start value
+//! give the same run.
 
 use super::setup::SpudcanScene;
 
@@ -31,6 +33,8 @@ impl Type {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
     Parameter,
+    /// Computed from parameters; readable, never set (initial = calculated).
+    CalculatedParameter,
     Input,
     Output,
 }
@@ -39,6 +43,7 @@ impl Causality {
     pub fn xml_name(self) -> &'static str {
         match self {
             Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
             Causality::Input => "input",
             Causality::Output => "output",
         }
@@ -68,12 +73,11 @@ impl Variability {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Id {
     // parameters
-    Scene,
     LoadControl,
     Spacing,
     Diameter,
     SpudcanMass,
-    SpudcanDamping,
+    SpudcanDampingRatio,
     FrictionAngle,
     DilatancyAngle,
     Cohesion,
@@ -83,11 +87,14 @@ pub enum Id {
     Permeability,
     GrainDensity,
     InterfaceFriction,
+    // calculated parameters
+    SpudcanDamping,
     // inputs
     Velocity,
     Load,
     // outputs
     Penetration,
+    PenetrationOverDiameter,
     TipDepth,
     ResistanceForce,
     Resistance,
@@ -124,6 +131,7 @@ impl Variable {
     pub fn initial(&self) -> Option<&'static str> {
         match self.causality {
             Causality::Parameter => Some("exact"),
+            Causality::CalculatedParameter => Some("calculated"),
             Causality::Input => None,
             Causality::Output => Some("calculated"),
         }
@@ -131,7 +139,7 @@ impl Variable {
 
     /// Whether the model description carries a start value.
     pub fn has_start(&self) -> bool {
-        self.causality != Causality::Output
+        matches!(self.causality, Causality::Parameter | Causality::Input)
     }
 }
 
@@ -229,11 +237,11 @@ macro_rules! var {
     };
 }
 
-/// The table, in model-description order.
+/// The table, in model-description order. Retired value references, never to
+/// be reused: 0 (`scene`, a String parameter choosing the scene; each FMU now
+/// runs the scene it was packaged with).
 #[rustfmt::skip]
 pub const VARIABLES: &[Variable] = &[
-    var!(Scene, "scene", 0, String, Parameter, Fixed, None, None, None, None,
-        "Scene: a built-in name (sand, clay) or a scene TOML path, absolute or relative to the FMU's resources folder"),
     var!(LoadControl, "load_control", 1, Boolean, Parameter, Fixed, None, None, None, Some("bodies[spudcan].motion"),
         "false: the spudcan follows the input velocity; true: it is driven by the input load (Newton's law with spudcan_mass)"),
     var!(Spacing, "spacing", 2, Real, Parameter, Fixed, Some("m"), None, None, Some("simulation.spacing_m"),
@@ -242,8 +250,8 @@ pub const VARIABLES: &[Variable] = &[
         "Spudcan diameter; the spudcan's heights and leg radius are scaled in proportion"),
     var!(SpudcanMass, "spudcan_mass", 4, Real, Parameter, Fixed, Some("kg"), None, None, Some("bodies[spudcan].motion.mass_kg"),
         "Mass of the spudcan in load control (Newton's law)"),
-    var!(SpudcanDamping, "spudcan_damping", 14, Real, Parameter, Fixed, Some("N.s/m"), Some(0.0), None, Some("bodies[spudcan].motion.damping_n_s_m"),
-        "Linear damping of the spudcan in load control (Newton's law); unless set or given by the scene, 2 sqrt(E D m): critical damping of spudcan_mass against the soil's elastic stiffness youngs_modulus x diameter"),
+    var!(SpudcanDampingRatio, "spudcan_damping_ratio", 15, Real, Parameter, Fixed, None, Some(0.0), None, Some("bodies[spudcan].motion.damping_n_s_m"),
+        "Damping of the spudcan in load control (Newton's law) as a fraction of critical damping 2 sqrt(E D m) of spudcan_mass against the soil's elastic stiffness youngs_modulus x diameter; start: the scene's damping over that, or 1 when the scene gives none"),
     var!(FrictionAngle, "friction_angle", 5, Real, Parameter, Fixed, Some("deg"), Some(0.0), Some(90.0), Some("soil.friction_angle_deg"),
         "Soil friction angle"),
     var!(DilatancyAngle, "dilatancy_angle", 6, Real, Parameter, Fixed, Some("deg"), Some(0.0), Some(90.0), Some("soil.dilatancy_angle_deg"),
@@ -262,12 +270,16 @@ pub const VARIABLES: &[Variable] = &[
         "Density of the soil grains"),
     var!(InterfaceFriction, "interface_friction", 13, Real, Parameter, Fixed, None, Some(0.0), None, Some("bodies[spudcan].soil_friction"),
         "Coulomb friction coefficient tan(delta) between spudcan and soil"),
+    var!(SpudcanDamping, "spudcan_damping", 14, Real, CalculatedParameter, Fixed, Some("N.s/m"), None, None, None,
+        "Linear damping of the spudcan in load control: spudcan_damping_ratio x 2 sqrt(youngs_modulus x diameter x spudcan_mass)"),
     var!(Velocity, "velocity", 20, Real, Input, Continuous, Some("m/s"), None, None, None,
         "Spudcan velocity, downward positive (velocity control); held over each communication step"),
     var!(Load, "load", 21, Real, Input, Continuous, Some("N"), None, None, None,
         "Vertical load on the spudcan, downward positive (load control); held over each communication step"),
     var!(Penetration, "penetration", 30, Real, Output, Continuous, Some("m"), None, None, None,
         "Depth of the lowest point of the spudcan's widest section below the original mudline"),
+    var!(PenetrationOverDiameter, "penetration_over_diameter", 42, Real, Output, Continuous, None, None, None, None,
+        "penetration over the spudcan's diameter, d/D"),
     var!(TipDepth, "tip_depth", 31, Real, Output, Continuous, Some("m"), None, None, None,
         "Depth of the spudcan tip below the original mudline"),
     var!(ResistanceForce, "resistance_force", 32, Real, Output, Continuous, Some("N"), None, None, None,
@@ -339,17 +351,16 @@ impl Value {
     }
 }
 
-/// Start value of a parameter or input, taken from the selected scene;
-/// `None` for outputs (their `initial` is `calculated`).
-pub fn start_value(id: Id, scene_name: &str, s: &SpudcanScene) -> Option<Value> {
+/// Start value of a parameter or input, taken from the FMU's scene; `None`
+/// for calculated parameters and outputs (their `initial` is `calculated`).
+pub fn start_value(id: Id, s: &SpudcanScene) -> Option<Value> {
     use Value::*;
     Some(match id {
-        Id::Scene => String(scene_name.to_string()),
         Id::LoadControl => Boolean(s.load_controlled()),
         Id::Spacing => Real(s.scene.simulation.spacing_m),
         Id::Diameter => Real(s.diameter_m()),
         Id::SpudcanMass => Real(s.spudcan_mass_kg()),
-        Id::SpudcanDamping => Real(s.spudcan_damping_n_s_m(s.soil().youngs_modulus_pa, s.diameter_m(), s.spudcan_mass_kg())),
+        Id::SpudcanDampingRatio => Real(s.spudcan_damping_ratio()),
         Id::FrictionAngle => Real(s.soil().friction_angle_deg),
         Id::DilatancyAngle => Real(s.soil().dilatancy_angle_deg),
         Id::Cohesion => Real(s.soil().cohesion_pa),
@@ -388,7 +399,7 @@ mod tests {
                 assert_eq!(v.ty, Type::Real, "{}: only Real variables carry units", v.name);
             }
             match v.causality {
-                Causality::Parameter => assert_eq!(v.variability, Variability::Fixed, "{}", v.name),
+                Causality::Parameter | Causality::CalculatedParameter => assert_eq!(v.variability, Variability::Fixed, "{}", v.name),
                 Causality::Input => assert_eq!(v.variability, Variability::Continuous, "{}", v.name),
                 Causality::Output => {
                     let want = if v.ty == Type::Real { Variability::Continuous } else { Variability::Discrete };

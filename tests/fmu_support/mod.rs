@@ -18,7 +18,7 @@ pub fn resources(tag: &str, name: &str, scene: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fmu_support_{tag}_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::copy(root().join("examples/scenes").join(scene), dir.join(format!("{name}.toml"))).unwrap();
-    let cfg = mudline::fmi::FmuConfig { default_scene: name.to_string() }.to_toml();
+    let cfg = mudline::fmi::FmuConfig { scene: format!("{name}.toml") }.to_toml();
     std::fs::write(dir.join(mudline::fmi::FMU_CONFIG_FILE), cfg).unwrap();
     dir
 }

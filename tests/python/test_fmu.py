@@ -23,9 +23,12 @@ from fmpy.validation import validate_fmu
 SPACING = 0.4  # m: coarse, for CI
 OUTPUTS = [
     "penetration",
+    "penetration_over_diameter",
     "tip_depth",
     "resistance_force",
     "resistance",
+    "resistance_force_now",
+    "resistance_now",
     "pore_pressure_base",
     "excess_pore_pressure_base",
     "max_excess_pore_pressure",
@@ -121,7 +124,7 @@ def test_model_description_declares_state_capabilities(fmu):
 
     scene = tomllib.loads((ROOT / "examples" / "scenes" / "spudcan_sand.toml").read_text())
     start = {v.name: v.start for v in md.modelVariables}
-    assert start["scene"] == "sand"
+    assert "scene" not in start, "each FMU runs its own scene"
     assert float(start["spacing"]) == scene["simulation"]["spacing_m"]
     assert float(start["friction_angle"]) == scene["soil"]["friction_angle_deg"]
     assert float(start["permeability"]) == scene["soil"]["permeability_m_s"]
@@ -239,12 +242,64 @@ def test_negative_spacing_is_an_error_with_a_message(fmu, unzipped):
     s.fmu.freeInstance()
 
 
-def test_unknown_builtin_scene_is_an_error_with_a_message(fmu, unzipped):
-    s = Slave(fmu, unzipped, "scene")
-    with pytest.raises(FMICallException):
-        s.fmu.setString([s.vr["scene"]], ["no_such_scene"])
-    assert s.logged("no_such_scene.toml is not packaged in this FMU"), s.messages
-    s.fmu.freeInstance()
+def _start_values(fmu):
+    """Every start value of the model description, as a master that writes them all would."""
+    md = read_model_description(fmu)
+    out = {}
+    for v in md.modelVariables:
+        if v.causality in ("parameter", "input") and v.start is not None:
+            out[v.name] = (v.start in ("true", "1")) if v.type == "Boolean" else float(v.start)
+    return out
+
+
+@pytest.mark.parametrize("which", ["fmu", "clay_fmu"])
+def test_every_start_value_written_gives_the_scenes_own_run(which, request):
+    # issue 22, item 7: the start values are the FMU's own scene's, so a master
+    # that writes them all runs that scene unchanged (with a `scene` parameter,
+    # writing the sand's start values ran the clay with sand's soil: 1.02 MN
+    # against 2.42 MN after 1 s)
+    import tomllib
+
+    from conftest import ROOT
+
+    fmu = request.getfixturevalue(which)
+    starts = _start_values(fmu)
+    scene = tomllib.loads((ROOT / "examples" / "scenes" / ("spudcan_sand.toml" if which == "fmu" else "spudcan_clay.toml")).read_text())
+    assert starts["diameter"] == scene["bodies"][0]["shape"]["diameter_m"]
+    assert starts["friction_angle"] == scene["soil"]["friction_angle_deg"]
+    assert starts["velocity"] == -scene["bodies"][0]["motion"]["table"][0][2]
+    coarse = {"spacing": 1.0}
+    kw = dict(stop_time=1.0, output_interval=0.1, output=["resistance_force", "penetration_over_diameter"])
+    alone = simulate_fmu(fmu, start_values=coarse, **kw)
+    written = simulate_fmu(fmu, start_values={**starts, **coarse}, **kw)
+    assert np.array_equal(alone["resistance_force"], written["resistance_force"])
+    assert np.array_equal(alone["penetration_over_diameter"], written["penetration_over_diameter"])
+    assert alone["resistance_force"][-1] > 0.0
+
+
+def test_main_job_clay_reaches_the_target_d_over_d(clay_fmu, tmp_path):  # clay_fmu: built
+    # issue 22, item 7: `--scene clay --to 0.8` divided by the sand's 6 m and ran
+    # at the sand's 0.2 m/s, stopping at a labelled 0.82 that was d/D 0.39
+    import csv
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    out = tmp_path / "clay"
+    subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "spudcan_penetration.py"), "--scene", "clay", "--to", "0.8",
+         "--spacing", "1.0", "--step", "0.5", "--out", str(out)],
+        check=True,
+    )
+    rows = list(csv.DictReader(open(out / "penetration.csv")))
+    dd = [float(r["penetration_over_diameter [-]"]) for r in rows]
+    pen = [float(r["penetration [m]"]) for r in rows]
+    t = [float(r["time [s]"]) for r in rows]
+    assert dd[-1] >= 0.8 and dd[-2] < 0.8, dd[-3:]
+    np.testing.assert_allclose(np.array(pen) / 12.5, dd, rtol=1e-12, atol=1e-12)
+    # the clay scene's own speed, 0.5 m/s
+    assert (pen[-1] - pen[0]) / (t[-1] - t[0]) == pytest.approx(0.5, rel=1e-9)
 
 
 def test_get_set_state_rollback_reproduces_outputs_exactly(fmu, unzipped):

@@ -240,3 +240,29 @@ fn serialized_state_round_trips_through_bytes() {
     });
     assert_eq!(bits(&handle.join().unwrap()), bits(&first));
 }
+
+/// Issue 22, item 11: the binary loads on glibc 2.28 and older. Every
+/// versioned symbol it imports (objdump -T) is at most GLIBC_2.28 (fmu-build
+/// links it with zig against glibc 2.17; the host's toolchain gave
+/// hypot@GLIBC_2.35, exp/log/pow@GLIBC_2.29 and the pthread functions at 2.34).
+#[test]
+fn the_binary_needs_glibc_2_28_at_most() {
+    let so = unpacked().dir.join("binaries/linux64/Spudcan.so");
+    let out = std::process::Command::new("objdump").arg("-T").arg(&so).output().expect("objdump (binutils) must be installed");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut versions: Vec<((u32, u32), String)> = Vec::new();
+    for line in text.lines() {
+        let Some(at) = line.find("GLIBC_") else { continue };
+        let v: String = line[at + 6..].chars().take_while(|c| c.is_ascii_digit() || *c == '.').collect();
+        let mut p = v.split('.').map(|x| x.parse::<u32>().unwrap_or(0));
+        let key = (p.next().unwrap_or(0), p.next().unwrap_or(0));
+        let sym = line.split_whitespace().last().unwrap_or("?").to_string();
+        versions.push((key, format!("{sym}@GLIBC_{v}")));
+    }
+    assert!(versions.len() > 10, "imports with glibc versions: {text}");
+    let newer: Vec<&String> = versions.iter().filter(|(k, _)| *k > (2, 28)).map(|(_, s)| s).collect();
+    assert!(newer.is_empty(), "symbols needing glibc newer than 2.28: {newer:?}");
+    let max = versions.iter().map(|(k, _)| *k).max().unwrap();
+    eprintln!("newest glibc symbol version needed: {}.{}", max.0, max.1);
+}

@@ -47,6 +47,10 @@ struct Args {
     /// Rewrite the committed model descriptions (modelDescription/) and exit.
     #[arg(long)]
     update_model_description: bool,
+    /// Link the binary with the host's toolchain (it then needs the host's
+    /// glibc) instead of zig against glibc 2.17.
+    #[arg(long)]
+    native: bool,
 }
 
 /// Built-in scenes: FMU (model name and file stem), name in the FMU's resources, file in the repository.
@@ -148,22 +152,31 @@ fn run(args: Args) -> Result<(), String> {
         return Err("no scene to build an FMU for".into());
     }
 
+    let (lib_name, platform, ext) = platform()?;
+    let portable = !args.native && platform == "linux64";
+    let lib = if portable {
+        target.join(ZIG_TRIPLE.split('.').next().unwrap()).join("release").join(lib_name)
+    } else {
+        target.join("release").join(lib_name)
+    };
     if !args.no_build {
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        // with fmu-build selected too, features unify as in `cargo run -p
-        // fmu-build`, so the library built for it is reused, not rebuilt
-        eprintln!("fmu-build: cargo build --release --lib -p mudline -p fmu-build");
-        let status = Command::new(cargo)
-            .args(["build", "--release", "--lib", "-p", "mudline", "-p", "fmu-build"])
-            .current_dir(&root)
-            .status()
-            .map_err(|e| format!("cannot run cargo: {e}"))?;
-        if !status.success() {
-            return Err(format!("cargo build failed ({status})"));
+        if portable {
+            build_portable(&root, &target)?;
+        } else {
+            let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+            // with fmu-build selected too, features unify as in `cargo run -p
+            // fmu-build`, so the library built for it is reused, not rebuilt
+            eprintln!("fmu-build: cargo build --release --lib -p mudline -p fmu-build");
+            let status = Command::new(cargo)
+                .args(["build", "--release", "--lib", "-p", "mudline", "-p", "fmu-build"])
+                .current_dir(&root)
+                .status()
+                .map_err(|e| format!("cannot run cargo: {e}"))?;
+            if !status.success() {
+                return Err(format!("cargo build failed ({status})"));
+            }
         }
     }
-    let (lib_name, platform, ext) = platform()?;
-    let lib = target.join("release").join(lib_name);
     if !lib.is_file() {
         return Err(format!("{} does not exist (build it or drop --no-build)", lib.display()));
     }
@@ -214,6 +227,101 @@ fn pack(out: &Path, files: &[(String, Vec<u8>, u32)]) -> Result<(), String> {
     }
     zip.finish().map_err(|e| format!("{}: {e}", out.display()))?;
     Ok(())
+}
+
+/// The binary's target: x86_64 Linux with glibc 2.17 (Rust's own minimum for
+/// the target), so the FMU loads on distributions from 2014 on.
+const ZIG_TRIPLE: &str = "x86_64-unknown-linux-gnu.2.17";
+/// Registry versions of the linker: zig from PyPI's `ziglang` wheel, driven by
+/// crates.io's `cargo-zigbuild`.
+const ZIGLANG: &str = "0.14.1";
+const CARGO_ZIGBUILD: &str = "0.25.0";
+
+fn run_ok(cmd: &mut Command, what: &str) -> Result<(), String> {
+    match cmd.status() {
+        Ok(s) if s.success() => Ok(()),
+        Ok(s) => Err(format!("{what} failed ({s})")),
+        Err(e) => Err(format!("{what}: cannot run it: {e}")),
+    }
+}
+
+/// Builds libmudline.so with zig as the linker against glibc 2.17's symbol
+/// versions (the host's glibc would version `hypot`, `exp`, `log`, `pow` and the
+/// pthread functions at 2.29–2.35). The tools go into `<target>/fmu-tools` the
+/// first time: zig in a Python venv (`pip install ziglang`), `cargo install
+/// cargo-zigbuild`, and a `zig` front that drops `-Wl,--exclude-libs,ALL`,
+/// which rustc passes for a cdylib and zig's linker does not take (the
+/// version script already exports only the fmi2 functions).
+fn build_portable(root: &Path, target: &Path) -> Result<(), String> {
+    let tools = target.join("fmu-tools");
+    let venv = tools.join("zig-venv");
+    let python = venv.join("bin/python");
+    let has_zig = |p: &Path| {
+        Command::new(p)
+            .args(["-m", "ziglang", "version"])
+            .output()
+            .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).trim() == ZIGLANG)
+    };
+    if !has_zig(&python) {
+        eprintln!("fmu-build: installing zig {ZIGLANG} (PyPI ziglang) into {}", venv.display());
+        run_ok(Command::new("python3").args(["-m", "venv"]).arg(&venv), "python3 -m venv")
+            .map_err(|e| format!("{e}: install Python's venv module (Debian: python3-venv), or build with --native"))?;
+        run_ok(
+            Command::new(&python)
+                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
+                .arg(format!("ziglang=={ZIGLANG}")),
+            "pip install ziglang",
+        )?;
+    }
+    let zigbuild = tools.join("bin/cargo-zigbuild");
+    let cargo = std::env::var_os("CARGO").map(PathBuf::from).unwrap_or_else(|| "cargo".into());
+    let version_ok = Command::new(&zigbuild)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains(CARGO_ZIGBUILD));
+    if !version_ok {
+        eprintln!("fmu-build: cargo install cargo-zigbuild {CARGO_ZIGBUILD} into {} (once, about 2 minutes)", tools.display());
+        run_ok(
+            Command::new(&cargo)
+                .args(["install", "--locked", "--quiet", "cargo-zigbuild", "--version", CARGO_ZIGBUILD, "--root"])
+                .arg(&tools)
+                .arg("--target-dir")
+                .arg(tools.join("build")),
+            "cargo install cargo-zigbuild",
+        )?;
+    }
+    let front = tools.join("zig");
+    let script = format!(
+        "#!/bin/sh\n# Written by fmu-build: zig without the linker flag it does not take (--exclude-libs, which rustc\n\
+         # passes for a cdylib; the version script already limits the exports).\n\
+         for a in \"$@\"; do\n  shift\n  case \"$a\" in\n    -Wl,--exclude-libs,*|-Wl,--exclude-libs=*) ;;\n    *) set -- \"$@\" \"$a\" ;;\n  esac\ndone\n\
+         exec '{}' -m ziglang \"$@\"\n",
+        python.display()
+    );
+    if std::fs::read_to_string(&front).ok().as_deref() != Some(script.as_str()) {
+        std::fs::write(&front, &script).map_err(|e| format!("{}: {e}", front.display()))?;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&front, std::fs::Permissions::from_mode(0o755))
+            .map_err(|e| format!("{}: {e}", front.display()))?;
+    }
+    eprintln!("fmu-build: cargo zigbuild --release --lib -p mudline --target {ZIG_TRIPLE}");
+    let mut path = std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()).collect::<Vec<_>>();
+    if let Some(dir) = cargo.parent().filter(|d| !d.as_os_str().is_empty()) {
+        path.insert(0, dir.to_path_buf());
+    }
+    run_ok(
+        Command::new(&zigbuild)
+            .args(["zigbuild", "--release", "--lib", "-p", "mudline", "--target", ZIG_TRIPLE])
+            .current_dir(root)
+            .env("CARGO_TARGET_DIR", target)
+            .env("CARGO_ZIGBUILD_ZIG_COMMAND", &front)
+            .env("CARGO_ZIGBUILD_CACHE_DIR", tools.join("cache"))
+            .env("PATH", std::env::join_paths(path).map_err(|e| e.to_string())?),
+        "cargo zigbuild",
+    )
 }
 
 fn read(p: &Path) -> Result<Vec<u8>, String> {

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="SpudcanClay"
-  guid="{6fd0d867-9781-8d7f-8fc2-ba1f9d6a7741}"
+  guid="{5a16421a-2466-5e1f-a81d-69aa76878d63}"
   description="Spudcan penetration into saturated soil (two-phase SPH, mudline), scene: Spudcan in kaolin clay (Case 2). Velocity or load in, penetration resistance and pore pressure out"
   author="mudline developers"
   version="0.1.0"

@@ -24,9 +24,11 @@ pub const CAPABILITIES: &[(&str, &str)] = &[
     ("providesDirectionalDerivative", "false"),
 ];
 
-/// The GUID: a hash of everything in the table and the capability flags that
-/// the binary depends on, with the package version. Start values are not in
-/// it: the binary reads them from the scene at run time.
+/// The GUID: an RFC 4122 name-based UUID (version 5, SHA-1) of everything in
+/// the table and the capability flags that the binary depends on, with the
+/// package version, in [`GUID_NAMESPACE`]; written in braces, as FMUs commonly
+/// do. Start values are not in it: the binary reads them from the scene at
+/// run time, so the FMUs of all scenes share it.
 pub fn guid() -> String {
     let mut text = format!("{MODEL_IDENTIFIER} {}\n", env!("CARGO_PKG_VERSION"));
     for v in VARIABLES {
@@ -45,20 +47,31 @@ pub fn guid() -> String {
     for (k, v) in CAPABILITIES {
         let _ = writeln!(text, "{k}={v}");
     }
-    let a = fnv1a64(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
-    let b = fnv1a64(text.as_bytes(), 0x8422_2325_cbf2_9ce4 ^ a);
-    let h = ((a as u128) << 64) | b as u128;
-    let s = format!("{h:032x}");
-    format!("{{{}-{}-{}-{}-{}}}", &s[0..8], &s[8..12], &s[12..16], &s[16..20], &s[20..32])
+    format!("{{{}}}", uuid_text(&uuid_v5(&GUID_NAMESPACE, text.as_bytes())))
 }
 
-fn fnv1a64(bytes: &[u8], seed: u64) -> u64 {
-    let mut h = seed;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+/// The namespace of [`guid`]'s UUIDs (a version 4 UUID, drawn once for mudline).
+pub const GUID_NAMESPACE: [u8; 16] =
+    [0x43, 0x9c, 0x6b, 0x11, 0xbc, 0xf6, 0x48, 0x0e, 0x8c, 0x40, 0xf0, 0x43, 0x6e, 0xd0, 0x43, 0xa4];
+
+/// RFC 4122 §4.3: SHA-1 of namespace and name, the version nibble set to 5
+/// and the variant bits to 10.
+pub fn uuid_v5(namespace: &[u8; 16], name: &[u8]) -> [u8; 16] {
+    let mut h = sha1_smol::Sha1::new();
+    h.update(namespace);
+    h.update(name);
+    let d = h.digest().bytes();
+    let mut u = [0u8; 16];
+    u.copy_from_slice(&d[..16]);
+    u[6] = (u[6] & 0x0f) | 0x50;
+    u[8] = (u[8] & 0x3f) | 0x80;
+    u
+}
+
+/// The 8-4-4-4-12 hex form.
+pub fn uuid_text(u: &[u8; 16]) -> String {
+    let h: String = u.iter().map(|b| format!("{b:02x}")).collect();
+    format!("{}-{}-{}-{}-{}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
 }
 
 /// Escapes text for an XML attribute value or element content.
@@ -281,4 +294,28 @@ pub fn documentation_html(model_name: &str, scene_file: &str, s: &SpudcanScene) 
          <code>fmi2SetDebugLogging</code> switch categories on and off.</p>\n</body>\n</html>\n",
     );
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uuid_v5_matches_rfc_4122() {
+        // Python's uuid.uuid5(uuid.NAMESPACE_DNS, "python.org")
+        let dns = [0x6b, 0xa7, 0xb8, 0x10, 0x9d, 0xad, 0x11, 0xd1, 0x80, 0xb4, 0x00, 0xc0, 0x4f, 0xd4, 0x30, 0xc8];
+        assert_eq!(uuid_text(&uuid_v5(&dns, b"python.org")), "886313e1-3b8a-5372-9b90-0c9aee199e5d");
+    }
+
+    #[test]
+    fn the_guid_is_a_version_5_uuid_and_a_function_of_the_table() {
+        let g = guid();
+        assert_eq!(g, guid());
+        let u = g.strip_prefix('{').and_then(|g| g.strip_suffix('}')).expect("braces");
+        let parts: Vec<&str> = u.split('-').collect();
+        assert_eq!(parts.iter().map(|p| p.len()).collect::<Vec<_>>(), [8, 4, 4, 4, 12], "{g}");
+        assert!(u.chars().all(|c| c == '-' || c.is_ascii_hexdigit() && !c.is_ascii_uppercase()), "{g}");
+        assert!(parts[2].starts_with('5'), "version 5: {g}");
+        assert!(matches!(parts[3].as_bytes()[0], b'8' | b'9' | b'a' | b'b'), "RFC 4122 variant: {g}");
+    }
 }

@@ -1,52 +1,20 @@
 //! Issue 22, item 6: a simulation too large for the memory the process can
 //! get is refused with fmi2Error (naming `spacing`, the estimate and the
 //! limit) before anything is allocated, instead of the allocation failure
-//! aborting the master's process. And the per-particle figure the estimate
-//! uses stays above what a simulation really takes.
+//! aborting the master's process. (fmu_memory_peak.rs checks the
+//! per-particle figure against what a simulation really takes.)
 
 mod fmu_support;
 
 use fmu_support::Fmu;
 use mudline::fmi::machine::{State, Status};
-use mudline::fmi::memory::{check_fits_in, particle_bound, BYTES_PER_PARTICLE};
-use mudline::{Scene, Simulation};
+use mudline::fmi::memory::check_fits_in;
+use mudline::Scene;
 
 fn scene(name: &str, spacing: f64) -> Scene {
     let mut s = Scene::from_file(&fmu_support::root().join("examples/scenes").join(name)).unwrap();
     s.simulation.spacing_m = spacing;
     s
-}
-
-fn status_bytes(key: &str) -> f64 {
-    let s = std::fs::read_to_string("/proc/self/status").unwrap();
-    let line = s.lines().find(|l| l.starts_with(key)).unwrap();
-    line.split_whitespace().nth(1).unwrap().parse::<f64>().unwrap() * 1024.0
-}
-
-/// The estimate bounds the particles from above, and a simulation's peak
-/// resident memory per particle (building it and 20 steps) is below
-/// BYTES_PER_PARTICLE.
-#[test]
-fn the_estimate_bounds_what_a_simulation_takes() {
-    let s = scene("spudcan_clay.toml", 0.25);
-    let before = status_bytes("VmRSS:");
-    // first, before the other builds raise the peak
-    let mut sim = Simulation::new(s).unwrap();
-    for _ in 0..20 {
-        sim.step(None).unwrap();
-    }
-    let n = sim.particle_count() as f64;
-    let per = (status_bytes("VmHWM:") - before) / n;
-    eprintln!("clay at 0.25 m: {n} particles, peak resident growth {per:.0} B per particle, bytes_per_particle {:.0}", sim.bytes_per_particle());
-    assert!(n > 10_000.0);
-    assert!(per < BYTES_PER_PARTICLE, "{per} B per particle measured, BYTES_PER_PARTICLE = {BYTES_PER_PARTICLE}");
-    assert!(sim.bytes_per_particle() < BYTES_PER_PARTICLE);
-    for (name, dd) in [("spudcan_sand.toml", 0.5), ("spudcan_sand.toml", 0.25), ("spudcan_clay.toml", 1.0), ("spudcan_clay.toml", 0.5)] {
-        let s = scene(name, dd);
-        let bound = particle_bound(&s);
-        let n = Simulation::new(s).unwrap().particle_count() as f64;
-        assert!(bound >= n && bound < 1.5 * n, "{name} at {dd} m: bound {bound}, built {n}");
-    }
 }
 
 #[test]
@@ -62,18 +30,22 @@ fn the_refusal_names_spacing_the_estimate_and_the_limit() {
     assert!(check_fits_in(&scene("spudcan_sand.toml", 0.25), 3.0e9, "x").is_ok());
 }
 
-/// fmi2ExitInitializationMode with spacing = 0.003 m returns fmi2Error with
-/// the estimate in the log. Run as it is, and by
-/// `the_host_survives_under_a_3_gb_address_space_limit` in a child process
-/// under `ulimit -v` (MUDLINE_MEMORY_CHILD set), which prints a marker.
+/// fmi2ExitInitializationMode with a spacing too fine for the memory returns
+/// fmi2Error with the estimate in the log. In a child process under
+/// `ulimit -v 3000000` (`the_host_survives_under_a_3_gb_address_space_limit`,
+/// MUDLINE_MEMORY_CHILD set) the spacing is issue 22's 0.003 m (46 GB) and the
+/// child prints a marker; run as it is, 0.001 m (418 GB), too fine for any
+/// machine this runs on (and still within the scene check's 2e8 lattice sites).
 #[test]
 fn a_too_fine_spacing_is_an_error_not_an_abort() {
+    let child = std::env::var_os("MUDLINE_MEMORY_CHILD").is_some();
+    let dd = if child { 0.003 } else { 0.001 };
     let mut f = Fmu::new("memory");
-    assert_eq!(f.init(0.003), Status::Error);
+    assert_eq!(f.init(dd), Status::Error);
     assert_eq!(f.inst.state(), State::Error);
-    assert!(f.logged("spacing (scene key simulation.spacing_m) = 0.003 m: the simulation would need about"), "{:#?}", f.log);
+    assert!(f.logged(&format!("spacing (scene key simulation.spacing_m) = {dd} m: the simulation would need about")), "{:#?}", f.log);
     assert!(f.logged("this process can still allocate"), "{:#?}", f.log);
-    if std::env::var_os("MUDLINE_MEMORY_CHILD").is_some() {
+    if child {
         println!("MEMORY-CHILD-REFUSED: {}", f.log.last().unwrap());
     }
 }

@@ -18,8 +18,8 @@ use crate::scene::{Region, Scene};
 /// builder's temporaries and the allocator's slack. The resident set grew by
 /// 0.8–1.2 kB per particle over building and 20 steps of the clay scene at
 /// Δd 0.25 m and the sand scene at 0.125 m (13–14 k particles), so this
-/// leaves room for a saved FMU state or two; tests/fmu_memory.rs keeps the
-/// measured growth below this figure.
+/// leaves room for a saved FMU state or two; a test keeps the
+/// measured growth below this figure (tests/fmu_memory_peak.rs).
 pub const BYTES_PER_PARTICLE: f64 = 2048.0;
 
 /// An upper bound on the particles `scene::build_particles` fills.

@@ -13,7 +13,7 @@ use super::machine::{after, Call, State, Status};
 use super::model_description::guid;
 use super::setup::{configure, describe, effective_damping, load_scene, Control, Overrides, SpudcanScene};
 use super::variables::{by_vr, outputs, start_value, Causality, Id, LogCategory, Type, Value, Variable};
-use super::{uri, FmuConfig, FMU_CONFIG_FILE};
+use super::{memory, snapshot, uri, FmuConfig, FMU_CONFIG_FILE};
 use crate::probes;
 use crate::scene::SpudcanQuantity;
 use crate::sim::{SimState, Simulation};
@@ -63,9 +63,9 @@ struct RunState {
     outputs: Vec<f64>,
 }
 
-/// Serialized FMU states start with this tag, a format version and the GUID.
-const STATE_MAGIC: &[u8; 8] = b"MUDLFMU\x02";
-const STATE_FORMAT: u32 = 1;
+/// Solver steps one `fmi2DoStep` may take (a day or more of computing time
+/// at any spacing): a longer step is refused instead of blocking the master.
+pub const MAX_SOLVER_STEPS_PER_DO_STEP: f64 = 1e8;
 
 pub struct Instance {
     name: String,
@@ -74,7 +74,7 @@ pub struct Instance {
     /// Enabled log categories (bits of [`LogCategory::bit`]).
     categories: u8,
     messages: Vec<Message>,
-    default_scene: String,
+    /// The scene this FMU runs (named by its resources/fmu.toml).
     scene_name: String,
     base: Result<SpudcanScene, String>,
     overrides: Overrides,
@@ -124,8 +124,7 @@ impl Instance {
             state: State::Instantiated,
             categories: 0,
             messages: Vec::new(),
-            default_scene: super::DEFAULT_SCENE.to_string(),
-            scene_name: String::new(),
+            scene_name: super::DEFAULT_SCENE.to_string(),
             base: Err(String::new()),
             overrides: Overrides::default(),
             velocity: 0.0,
@@ -163,7 +162,7 @@ impl Instance {
             let cfg = res.join(FMU_CONFIG_FILE);
             if cfg.is_file() {
                 match std::fs::read_to_string(&cfg).map_err(|e| e.to_string()).and_then(|t| FmuConfig::from_toml(&t)) {
-                    Ok(c) => inst.default_scene = c.default_scene,
+                    Ok(c) => inst.scene_name = c.scene,
                     Err(e) => inst.warn(format!("fmi2Instantiate: {}: {e}", cfg.display())),
                 }
             }
@@ -177,13 +176,12 @@ impl Instance {
         Ok(inst)
     }
 
-    /// Parameters and inputs back to their start values (the default scene's).
+    /// Parameters and inputs back to their start values (the scene's).
     fn set_defaults(&mut self) {
-        self.scene_name = self.default_scene.clone();
         self.base = load_scene(&self.scene_name, self.resources.as_deref());
         if let Err(e) = &self.base {
             let e = e.clone();
-            self.warn(format!("default scene: {e}; set the `scene` parameter before initialisation"));
+            self.warn(format!("the FMU's scene: {e}"));
         }
         self.overrides = Overrides::default();
         self.velocity = self.input_start(Id::Velocity);
@@ -196,7 +194,7 @@ impl Instance {
 
     fn input_start(&self, id: Id) -> f64 {
         match &self.base {
-            Ok(s) => match start_value(id, &self.scene_name, s) {
+            Ok(s) => match start_value(id, s) {
                 Some(Value::Real(v)) => v,
                 _ => 0.0,
             },
@@ -348,20 +346,24 @@ impl Instance {
             }
             return Status::Ok;
         }
+        // an undeclared category is ignored with a warning (FMI 2.0 §2.1.5 lets the
+        // FMU ignore categories it does not know); the others are applied
+        let mut status = Status::Ok;
         for (i, c) in categories.iter().enumerate() {
             match c.and_then(LogCategory::from_name) {
                 Some(cat) => self.set_category(cat, on),
                 None => {
                     let names: Vec<&str> = LogCategory::ALL.iter().map(|c| c.name()).collect();
-                    return self.error(format!(
-                        "fmi2SetDebugLogging: categories[{i}] = {:?} is not a log category of this FMU ({})",
+                    self.warn(format!(
+                        "fmi2SetDebugLogging: categories[{i}] = {:?} is not a log category of this FMU ({}); ignored",
                         c.unwrap_or("NULL"),
                         names.join(", ")
                     ));
+                    status = Status::Warning;
                 }
             }
         }
-        Status::Ok
+        status
     }
 
     fn set_category(&mut self, c: LogCategory, on: bool) {
@@ -380,40 +382,18 @@ impl Instance {
             return Ok(());
         }
         self.run = None;
-        let base = match &self.base {
-            Ok(b) => b,
-            Err(e) => {
-                let e = e.clone();
-                return Err(self.error(format!("{f}: {e}")));
+        let run = match &self.base {
+            Ok(base) => build_run(base, key, self.velocity, self.load),
+            Err(e) => Err(e.clone()),
+        };
+        match run {
+            Ok((run, msg)) => {
+                self.run = Some(run);
+                self.event(msg);
+                Ok(())
             }
-        };
-        let (scene, control) = match configure(base, &self.overrides, self.velocity, self.load) {
-            Ok(v) => v,
-            Err(e) => return Err(self.error(format!("{f}: bad parameter: {e}"))),
-        };
-        let t0 = Instant::now();
-        let body = base.body;
-        let source = base.source.clone();
-        let sim = match Simulation::new(scene) {
-            Ok(s) => s,
-            Err(e) => return Err(self.error(format!("{f}: {}", describe(&e, body, &source)))),
-        };
-        let outputs = compute_outputs(&sim, body);
-        if let Err(e) = check_outputs(&outputs) {
-            return Err(self.error(format!("{f}: at the initial state {e}")));
+            Err(e) => Err(self.error(format!("{f}: {e}"))),
         }
-        let msg = format!(
-            "simulation built from {} in {:.3} s: {} particles, spacing {} m, {} control, {} solver threads",
-            source.display(),
-            t0.elapsed().as_secs_f64(),
-            sim.particle_count(),
-            sim.cfg.spacing_m,
-            if matches!(control, Control::Velocity) { "velocity" } else { "load" },
-            sim.threads()
-        );
-        self.run = Some(Run { sim, control, body, outputs, built_from: key });
-        self.event(msg);
-        Ok(())
     }
 
     // ---- stepping --------------------------------------------------------
@@ -447,6 +427,18 @@ impl Instance {
         let Some(run) = self.run.as_mut() else {
             return self.error("fmi2DoStep: no simulation (internal state lost)".into());
         };
+        // the solver steps this would take, at least (the scene's largest CFL
+        // step until one has been measured): bound the loop a master asks for
+        let dt = Some(run.sim.stable_time_step_s()).filter(|d| *d > 0.0).or_else(|| snapshot::largest_cfl_step(&run.sim));
+        if let Some(dt) = dt {
+            let n = h / dt;
+            if n > MAX_SOLVER_STEPS_PER_DO_STEP {
+                return self.error(format!(
+                    "fmi2DoStep: communicationStepSize = {h} s needs about {n:.1e} solver steps of {dt:.2e} s, more than \
+                     the {MAX_SOLVER_STEPS_PER_DO_STEP:.0e} one call may take; use shorter communication steps"
+                ));
+            }
+        }
         run.sim.state.bodies[run.body].motion = run.control.motion(velocity, load);
         let steps0 = run.sim.steps();
         let t0 = Instant::now();
@@ -496,7 +488,6 @@ impl Instance {
 
     fn parameter_value(&mut self, f: &str, v: &Variable) -> Result<Value, Status> {
         match (v.id, v.ty) {
-            (Id::Scene, _) => return Ok(Value::String(self.scene_name.clone())),
             (Id::LoadControl, _) if self.overrides.load_control.is_some() => {
                 return Ok(Value::Boolean(self.overrides.load_control.unwrap_or(false)))
             }
@@ -509,7 +500,7 @@ impl Instance {
         }
         match &self.base {
             Ok(s) if v.id == Id::SpudcanDamping => Ok(Value::Real(effective_damping(s, &self.overrides))),
-            Ok(s) => Ok(start_value(v.id, &self.scene_name, s).expect("parameters have start values")),
+            Ok(s) => Ok(start_value(v.id, s).expect("parameters have start values")),
             Err(e) => {
                 let e = e.clone();
                 Err(self.error(format!("{f}: `{}` takes its value from the scene, which is not available: {e}", v.name)))
@@ -520,7 +511,7 @@ impl Instance {
     /// Value of any variable (outputs are computed on demand in initialisation mode).
     fn value(&mut self, f: &str, v: &'static Variable) -> Result<Value, Status> {
         match v.causality {
-            Causality::Parameter => self.parameter_value(f, v),
+            Causality::Parameter | Causality::CalculatedParameter => self.parameter_value(f, v),
             Causality::Input => Ok(Value::Real(if v.id == Id::Velocity { self.velocity } else { self.load })),
             Causality::Output => {
                 if self.state == State::InitializationMode {
@@ -603,32 +594,58 @@ impl Instance {
         Status::Ok
     }
 
-    /// Checks that `v` may be set now.
-    fn settable(&mut self, f: &str, v: &Variable) -> Result<(), Status> {
+    /// Checks that `v` may be set now to `new`: `Ok(true)` to set it,
+    /// `Ok(false)` for a fixed parameter set after initialisation to the value
+    /// it has (nothing to do: logged, fmi2Warning); a changed fixed parameter
+    /// after initialisation is an error (its value stays).
+    fn settable(&mut self, f: &str, v: &'static Variable, new: &Value) -> Result<bool, Status> {
         match v.causality {
             Causality::Output => Err(self.error(format!("{f}: `{}` is an output and cannot be set", v.name))),
+            Causality::CalculatedParameter => Err(self.error(format!(
+                "{f}: `{}` is a calculated parameter (computed from the parameters) and cannot be set{}",
+                v.name,
+                if v.id == Id::SpudcanDamping { "; set spudcan_damping_ratio" } else { "" }
+            ))),
             Causality::Parameter if !matches!(self.state, State::Instantiated | State::InitializationMode) => {
+                let now = self.parameter_value(f, v)?;
+                if &now == new {
+                    self.warn(format!(
+                        "{f}: `{}` is a fixed parameter, set after initialisation to the value it has ({}); nothing changes",
+                        v.name,
+                        now.xml()
+                    ));
+                    return Ok(false);
+                }
                 Err(self.error(format!(
-                    "{f}: `{}` is a fixed parameter: it can be set only before fmi2ExitInitializationMode (state is {})",
+                    "{f}: `{}` is a fixed parameter: it can be changed only before fmi2ExitInitializationMode (state is \
+                     {}; it stays {}, {} was asked)",
                     v.name,
-                    self.state.name()
+                    self.state.name(),
+                    now.xml(),
+                    new.xml()
                 )))
             }
-            _ => Ok(()),
+            _ => Ok(true),
         }
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        let mut status = Status::Ok;
         for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetReal", *vr, Type::Real) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetReal", v) {
-                return s;
-            }
             if !x.is_finite() {
                 return self.error(format!("fmi2SetReal: `{}` = {x}: must be a finite number", v.name));
+            }
+            match self.settable("fmi2SetReal", v, &Value::Real(*x)) {
+                Ok(true) => {}
+                Ok(false) => {
+                    status = Status::Warning;
+                    continue;
+                }
+                Err(s) => return s,
             }
             match v.id {
                 Id::Velocity => self.velocity = *x,
@@ -638,16 +655,16 @@ impl Instance {
                 }
             }
         }
-        Status::Ok
+        status
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        for (vr, _) in vrs.iter().zip(values) {
+        for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetInteger", *vr, Type::Integer) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetInteger", v) {
+            if let Err(s) = self.settable("fmi2SetInteger", v, &Value::Integer(*x)) {
                 return s;
             }
         }
@@ -655,46 +672,48 @@ impl Instance {
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        let mut status = Status::Ok;
         for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetBoolean", *vr, Type::Boolean) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetBoolean", v) {
-                return s;
+            match self.settable("fmi2SetBoolean", v, &Value::Boolean(*x)) {
+                Ok(true) => {}
+                Ok(false) => {
+                    status = Status::Warning;
+                    continue;
+                }
+                Err(s) => return s,
             }
             if v.id == Id::LoadControl {
                 self.overrides.load_control = Some(*x);
             }
         }
-        Status::Ok
+        status
     }
 
     /// `values[i]` is `None` for a NULL pointer or text that is not UTF-8.
     pub fn set_string(&mut self, vrs: &[u32], values: &[Option<&str>]) -> Status {
+        let mut status = Status::Ok;
         for (vr, x) in vrs.iter().zip(values) {
             let v = match self.lookup("fmi2SetString", *vr, Type::String) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.settable("fmi2SetString", v) {
-                return s;
-            }
             let Some(x) = x else {
                 return self.error(format!("fmi2SetString: `{}`: the value is NULL or not UTF-8 text", v.name));
             };
-            if v.id == Id::Scene {
-                match load_scene(x, self.resources.as_deref()) {
-                    Ok(s) => {
-                        self.event(format!("scene \"{x}\" read from {}", s.source.display()));
-                        self.scene_name = x.to_string();
-                        self.base = Ok(s);
-                    }
-                    Err(e) => return self.error(format!("fmi2SetString: {e}")),
+            match self.settable("fmi2SetString", v, &Value::String(x.to_string())) {
+                Ok(true) => {}
+                Ok(false) => {
+                    status = Status::Warning;
+                    continue;
                 }
+                Err(s) => return s,
             }
         }
-        Status::Ok
+        status
     }
 
     // ---- status queries --------------------------------------------------
@@ -731,14 +750,60 @@ impl Instance {
         }
     }
 
+    /// `fmi2SetFMUstate`: the state is checked in full (against a simulation
+    /// of its scene and parameters) before anything of the instance changes;
+    /// a state that fails a check leaves the instance as it was.
     pub fn set_fmu_state(&mut self, st: &FmuState) -> Status {
         const F: &str = "fmi2SetFMUstate";
-        if st.scene_name != self.scene_name || self.base.is_err() {
+        if let Err(e) = check_fmu_state(st) {
+            return self.error(format!("{F}: the state is refused: {e}"));
+        }
+        if st.scene_name != self.scene_name {
+            return self.error(format!(
+                "{F}: the state is refused: it is a state of the FMU of scene `{}`; this FMU runs scene `{}`",
+                st.scene_name, self.scene_name
+            ));
+        }
+        let base = if self.base.is_ok() {
+            None
+        } else {
             match load_scene(&st.scene_name, self.resources.as_deref()) {
-                Ok(s) => self.base = Ok(s),
+                Ok(s) => Some(s),
                 Err(e) => return self.error(format!("{F}: {e}")),
             }
-            self.scene_name = st.scene_name.clone();
+        };
+        // the simulation to restore into: this instance's when it was built from
+        // the same scene and parameters, else a new one
+        let key = (st.scene_name.clone(), st.overrides.clone());
+        let mut fresh = None;
+        if let Some(rs) = &st.run {
+            let reuse = base.is_none() && self.run.as_ref().is_some_and(|r| r.built_from == key);
+            if !reuse {
+                let b = base.as_ref().or(self.base.as_ref().ok()).expect("a scene is loaded");
+                match build_run(b, key.clone(), st.velocity, st.load) {
+                    Ok((run, msg)) => {
+                        self.event(msg);
+                        fresh = Some(run);
+                    }
+                    Err(e) => return self.error(format!("{F}: the state's parameters: {e}")),
+                }
+            }
+            let run = fresh.as_ref().or(self.run.as_ref()).expect("built or reused");
+            let checked = if rs.control != run.control {
+                Err(format!("its control law {:?} is not the one its parameters give, {:?}", rs.control, run.control))
+            } else {
+                snapshot::check_sim_state(&rs.sim, &run.sim)
+            };
+            if let Err(e) = checked {
+                return self.error(format!("{F}: the state is refused: {e}"));
+            }
+        }
+        // from here on the state is taken
+        if let Some(b) = base {
+            self.base = Ok(b);
+        }
+        if fresh.is_some() {
+            self.run = fresh;
         }
         self.overrides = st.overrides.clone();
         self.velocity = st.velocity;
@@ -749,14 +814,11 @@ impl Instance {
         match &st.run {
             None => self.run = None,
             Some(rs) => {
-                if let Err(s) = self.ensure_run(F) {
-                    return s;
-                }
-                let run = self.run.as_mut().expect("ensure_run built it");
+                let run = self.run.as_mut().expect("built or reused above");
                 if let Err(e) = run.sim.restore_state(&rs.sim) {
+                    self.run = None;
                     return self.error(format!("{F}: {e}"));
                 }
-                run.control = rs.control;
                 run.outputs = rs.outputs.clone();
             }
         }
@@ -765,26 +827,17 @@ impl Instance {
         Status::Ok
     }
 
-    /// The byte form of an FMU state: tag, format version, GUID, payload length, bincode payload.
+    /// The byte form of an FMU state (see [`snapshot`]).
     pub fn serialize_fmu_state(&mut self, st: &FmuState) -> Result<Vec<u8>, Status> {
-        let payload = match bincode::serialize(st) {
-            Ok(p) => p,
-            Err(e) => return Err(self.error(format!("fmi2SerializeFMUstate: {e}"))),
-        };
-        let g = guid();
-        let mut out = Vec::with_capacity(payload.len() + 64);
-        out.extend_from_slice(STATE_MAGIC);
-        out.extend_from_slice(&STATE_FORMAT.to_le_bytes());
-        out.extend_from_slice(&(g.len() as u32).to_le_bytes());
-        out.extend_from_slice(g.as_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&payload);
-        Ok(out)
+        snapshot::to_bytes(st, &guid()).map_err(|e| self.error(format!("fmi2SerializeFMUstate: {e}")))
     }
 
+    /// Reads the byte form: header, checksum, decoding, and the checks that
+    /// need no simulation ([`check_fmu_state`]); the rest is checked when the
+    /// state is set.
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuState, Status> {
         const F: &str = "fmi2DeSerializeFMUstate";
-        match parse_state(bytes) {
+        match snapshot::from_bytes::<FmuState>(bytes, &guid()).and_then(|s| check_fmu_state(&s).map(|_| s)) {
             Ok(s) => Ok(s),
             Err(e) => Err(self.error(format!("{F}: {e}"))),
         }
@@ -803,37 +856,79 @@ impl Instance {
     }
 }
 
-fn parse_state(bytes: &[u8]) -> Result<FmuState, String> {
-    let take = |b: &[u8], at: usize, n: usize| -> Result<Vec<u8>, String> {
-        b.get(at..at + n).map(|s| s.to_vec()).ok_or_else(|| format!("the state is truncated ({} bytes)", b.len()))
-    };
-    if take(bytes, 0, 8)? != STATE_MAGIC {
-        return Err("the bytes are not a serialized state of this FMU".into());
+/// A simulation built from a scene with parameters applied, its outputs
+/// computed, and the log line saying what was built.
+fn build_run(base: &SpudcanScene, key: (String, Overrides), velocity: f64, load: f64) -> Result<(Run, String), String> {
+    let (scene, control) = configure(base, &key.1, velocity, load).map_err(|e| format!("bad parameter: {e}"))?;
+    memory::check_fits(&scene)?;
+    let t0 = Instant::now();
+    let body = base.body;
+    let source = base.source.clone();
+    let sim = Simulation::new(scene).map_err(|e| describe(&e, body, &source))?;
+    let outputs = compute_outputs(&sim, body);
+    check_outputs(&outputs).map_err(|e| format!("at the initial state {e}"))?;
+    let msg = format!(
+        "simulation built from {} in {:.3} s: {} particles, spacing {} m, {} control, {} solver threads",
+        source.display(),
+        t0.elapsed().as_secs_f64(),
+        sim.particle_count(),
+        sim.cfg.spacing_m,
+        if matches!(control, Control::Velocity) { "velocity" } else { "load" },
+        sim.threads()
+    );
+    Ok((Run { sim, control, body, outputs, built_from: key }, msg))
+}
+
+/// The checks of an FMU state that need no simulation: its machine state,
+/// times, parameters, inputs and cached outputs.
+fn check_fmu_state(st: &FmuState) -> Result<(), String> {
+    if matches!(st.machine, State::Fatal | State::StepInProgress) {
+        return Err(format!("the state was taken in state {}, where fmi2GetFMUstate is not allowed", st.machine.name()));
     }
-    let u32_at = |at: usize| -> Result<u32, String> {
-        let v = take(bytes, at, 4)?;
-        Ok(u32::from_le_bytes([v[0], v[1], v[2], v[3]]))
-    };
-    let format = u32_at(8)?;
-    if format != STATE_FORMAT {
-        return Err(format!("state format {format}; this FMU reads format {STATE_FORMAT}"));
+    for (name, v) in [("velocity", st.velocity), ("load", st.load), ("startTime", st.start_time), ("time", st.time)] {
+        if !v.is_finite() {
+            return Err(format!("{name} = {v} is not finite"));
+        }
     }
-    let glen = u32_at(12)? as usize;
-    let g = take(bytes, 16, glen)?;
-    let want = guid();
-    if g != want.as_bytes() {
-        return Err(format!(
-            "the state was written by an FMU with GUID {}, this one is {want}",
-            String::from_utf8_lossy(&g)
-        ));
+    if let Some(stop) = st.stop_time {
+        if !(stop.is_finite() && stop >= st.start_time) {
+            return Err(format!("stopTime = {stop} is not finite and ≥ startTime = {}", st.start_time));
+        }
     }
-    let at = 16 + glen;
-    let l = take(bytes, at, 8)?;
-    let plen = u64::from_le_bytes([l[0], l[1], l[2], l[3], l[4], l[5], l[6], l[7]]) as usize;
-    if bytes.len() != at + 8 + plen {
-        return Err(format!("size {} does not match the recorded length {}", bytes.len(), at + 8 + plen));
+    if st.time < st.start_time {
+        return Err(format!("time = {} s is before startTime = {} s", st.time, st.start_time));
     }
-    bincode::deserialize(&bytes[at + 8..]).map_err(|e| format!("cannot decode the state: {e}"))
+    for (vr, x) in &st.overrides.reals {
+        match by_vr(*vr) {
+            Some(v) if v.causality == Causality::Parameter && v.ty == Type::Real => {
+                if !x.is_finite() {
+                    return Err(format!("parameter `{}` = {x} is not finite", v.name));
+                }
+            }
+            _ => return Err(format!("value reference {vr} among the set parameters is not a Real parameter")),
+        }
+    }
+    let stepped = matches!(st.machine, State::StepComplete | State::StepFailed | State::StepCanceled | State::Terminated);
+    match &st.run {
+        None if stepped => Err(format!("state {} without a simulation", st.machine.name())),
+        None => Ok(()),
+        Some(rs) => {
+            let n = outputs().count();
+            if rs.outputs.len() != n {
+                return Err(format!("{} output values, the FMU has {n} outputs", rs.outputs.len()));
+            }
+            check_outputs(&rs.outputs)?;
+            // the simulation's clock runs from startTime
+            let t = rs.sim.time_s + st.start_time;
+            if !(rs.sim.time_s.is_finite() && (t - st.time).abs() <= 1e-9 * (1.0 + st.time.abs())) {
+                return Err(format!(
+                    "the simulation's time {} s + startTime {} s is not the FMU's time {} s",
+                    rs.sim.time_s, st.start_time, st.time
+                ));
+            }
+            Ok(())
+        }
+    }
 }
 
 /// Outputs of the current state, in table order.
@@ -842,9 +937,15 @@ fn compute_outputs(sim: &Simulation, body: usize) -> Vec<f64> {
     outputs()
         .map(|v| match v.id {
             Id::Penetration => probes::spudcan(sim, body, Q::Penetration),
+            Id::PenetrationOverDiameter => probes::spudcan(sim, body, Q::PenetrationOverDiameter),
             Id::TipDepth => probes::spudcan(sim, body, Q::TipDepth),
             Id::ResistanceForce => probes::spudcan(sim, body, Q::ResistanceForce),
             Id::Resistance => probes::spudcan(sim, body, Q::Resistance),
+            Id::ResistanceForceNow => sim.state.bodies[body].force_n()[1],
+            Id::ResistanceNow => {
+                let d = sim.state.bodies[body].spudcan.map_or(f64::NAN, |s| s.diameter_m);
+                sim.state.bodies[body].force_n()[1] / (std::f64::consts::PI * 0.25 * d * d)
+            }
             Id::PorePressureBase => probes::spudcan(sim, body, Q::PorePressureBase),
             Id::ExcessPorePressureBase => probes::spudcan(sim, body, Q::ExcessPorePressureBase),
             Id::MaxExcessPorePressure => probes::max_excess_pore_pressure(sim),

@@ -24,9 +24,11 @@ pub const CAPABILITIES: &[(&str, &str)] = &[
     ("providesDirectionalDerivative", "false"),
 ];
 
-/// The GUID: a hash of everything in the table and the capability flags that
-/// the binary depends on, with the package version. Start values are not in
-/// it: the binary reads them from the scene at run time.
+/// The GUID: an RFC 4122 name-based UUID (version 5, SHA-1) of everything in
+/// the table and the capability flags that the binary depends on, with the
+/// package version, in [`GUID_NAMESPACE`]; written in braces, as FMUs commonly
+/// do. Start values are not in it: the binary reads them from the scene at
+/// run time, so the FMUs of all scenes share it.
 pub fn guid() -> String {
     let mut text = format!("{MODEL_IDENTIFIER} {}\n", env!("CARGO_PKG_VERSION"));
     for v in VARIABLES {
@@ -45,20 +47,31 @@ pub fn guid() -> String {
     for (k, v) in CAPABILITIES {
         let _ = writeln!(text, "{k}={v}");
     }
-    let a = fnv1a64(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
-    let b = fnv1a64(text.as_bytes(), 0x8422_2325_cbf2_9ce4 ^ a);
-    let h = ((a as u128) << 64) | b as u128;
-    let s = format!("{h:032x}");
-    format!("{{{}-{}-{}-{}-{}}}", &s[0..8], &s[8..12], &s[12..16], &s[16..20], &s[20..32])
+    format!("{{{}}}", uuid_text(&uuid_v5(&GUID_NAMESPACE, text.as_bytes())))
 }
 
-fn fnv1a64(bytes: &[u8], seed: u64) -> u64 {
-    let mut h = seed;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+/// The namespace of [`guid`]'s UUIDs (a version 4 UUID, drawn once for mudline).
+pub const GUID_NAMESPACE: [u8; 16] =
+    [0x43, 0x9c, 0x6b, 0x11, 0xbc, 0xf6, 0x48, 0x0e, 0x8c, 0x40, 0xf0, 0x43, 0x6e, 0xd0, 0x43, 0xa4];
+
+/// RFC 4122 §4.3: SHA-1 of namespace and name, the version nibble set to 5
+/// and the variant bits to 10.
+pub fn uuid_v5(namespace: &[u8; 16], name: &[u8]) -> [u8; 16] {
+    let mut h = sha1_smol::Sha1::new();
+    h.update(namespace);
+    h.update(name);
+    let d = h.digest().bytes();
+    let mut u = [0u8; 16];
+    u.copy_from_slice(&d[..16]);
+    u[6] = (u[6] & 0x0f) | 0x50;
+    u[8] = (u[8] & 0x3f) | 0x80;
+    u
+}
+
+/// The 8-4-4-4-12 hex form.
+pub fn uuid_text(u: &[u8; 16]) -> String {
+    let h: String = u.iter().map(|b| format!("{b:02x}")).collect();
+    format!("{}-{}-{}-{}-{}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
 }
 
 /// Escapes text for an XML attribute value or element content.
@@ -78,20 +91,23 @@ pub fn escape(s: &str) -> String {
     o
 }
 
-/// `modelDescription.xml` with start values from the scene (`scene_name` is
-/// the `scene` parameter's start value).
-pub fn render(scene_name: &str, s: &SpudcanScene) -> String {
+/// `modelDescription.xml` of the FMU `model_name` running scene `s`, whose
+/// values are the parameters' start values.
+pub fn render(model_name: &str, s: &SpudcanScene) -> String {
     let mut x = String::new();
     let sim = &s.scene.simulation;
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     x.push_str("<fmiModelDescription\n");
-    let desc = "Spudcan penetration into saturated soil (two-phase SPH, mudline): velocity or load in, \
-                penetration resistance and pore pressure out";
+    let desc = format!(
+        "Spudcan penetration into saturated soil (two-phase SPH, mudline), scene: {}. Velocity or load in, \
+         penetration resistance and pore pressure out",
+        s.scene.simulation.description
+    );
     for (k, v) in [
         ("fmiVersion", "2.0".to_string()),
-        ("modelName", MODEL_IDENTIFIER.to_string()),
+        ("modelName", model_name.to_string()),
         ("guid", guid()),
-        ("description", desc.to_string()),
+        ("description", desc),
         ("author", "mudline developers".to_string()),
         ("version", env!("CARGO_PKG_VERSION").to_string()),
         ("license", env!("CARGO_PKG_LICENSE").to_string()),
@@ -166,7 +182,7 @@ pub fn render(scene_name: &str, s: &SpudcanScene) -> String {
             }
         }
         if v.has_start() {
-            let start = start_value(v.id, scene_name, s).expect("parameters and inputs have start values");
+            let start = start_value(v.id, s).expect("parameters and inputs have start values");
             let _ = write!(x, " start=\"{}\"", escape(&start.xml()));
         }
         x.push_str("/>\n    </ScalarVariable>\n");
@@ -179,7 +195,8 @@ pub fn render(scene_name: &str, s: &SpudcanScene) -> String {
         let _ = writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", index_of(v.id));
     }
     x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-    for v in outputs() {
+    // outputs and calculated parameters, in index order
+    for v in VARIABLES.iter().filter(|v| matches!(v.causality, Causality::Output | Causality::CalculatedParameter)) {
         let _ = writeln!(x, "      <Unknown index=\"{}\"/>", index_of(v.id));
     }
     x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
@@ -194,10 +211,11 @@ fn describe(v: &super::variables::Variable) -> String {
     }
 }
 
-/// `documentation/index.html`: variables, units, modes, state handling.
-pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String]) -> String {
+/// `documentation/index.html` of the FMU `model_name` running the scene in
+/// `resources/<scene_file>`: variables, units, modes, state handling.
+pub fn documentation_html(model_name: &str, scene_file: &str, s: &SpudcanScene) -> String {
     let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>Spudcan FMU</title>\n");
+    let _ = writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{} FMU</title>", escape(model_name));
     h.push_str(
         "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}\
          table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:left;vertical-align:top}\
@@ -205,29 +223,29 @@ pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String
     );
     let _ = writeln!(
         h,
-        "<h1>Spudcan FMU (FMI 2.0 Co-Simulation)</h1>\n<p>mudline {}: a rigid spudcan pushed into saturated soil, \
+        "<h1>{} FMU (FMI 2.0 Co-Simulation)</h1>\n<p>mudline {}: a rigid spudcan pushed into saturated soil, \
          computed by two-phase SPH (soil and water particles superimposed, coupled by pore pressure and Darcy drag). \
          The FMU is axisymmetric: forces and masses are those of the whole spudcan.</p>",
+        escape(model_name),
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(
         h,
-        "<h2>Scenes</h2>\n<p>The <code>scene</code> parameter names a built-in scene (<code>sand</code>, \
-         <code>clay</code>: <code>resources/&lt;name&gt;.toml</code>) or a scene TOML file, absolute or relative to the \
-         FMU's <code>resources</code> folder. This FMU packages: {}. Its default is <code>{}</code> ({}). \
-         Parameters left at their start values keep the selected scene's values; the start values below are those of \
-         the default scene.</p>",
-        packaged.iter().map(|p| format!("<code>{}</code>", escape(p))).collect::<Vec<_>>().join(", "),
-        escape(scene_name),
+        "<h2>Scene</h2>\n<p>This FMU runs one scene, <code>resources/{}</code> ({}), and its parameters' start values \
+         are that scene's: a parameter left unset and one set to its start value give the same run, so a master that \
+         writes every start value runs this scene unchanged. Other scenes are other FMUs (<code>fmu-build</code> \
+         makes <code>Spudcan.fmu</code> for the sand and <code>SpudcanClay.fmu</code> for the clay, and one for \
+         any scene file with <code>--scene FILE --out NAME.fmu</code>).</p>",
+        escape(scene_file),
         escape(&s.scene.simulation.description)
     );
     h.push_str(
         "<h2>Modes</h2>\n<ul>\n<li><b>Velocity control</b> (<code>load_control = false</code>): the spudcan moves \
          down at the input <code>velocity</code> (downward positive).</li>\n<li><b>Load control</b> \
          (<code>load_control = true</code>): the input <code>load</code> (downward positive) drives the spudcan by \
-         Newton's law with mass <code>spudcan_mass</code> and linear damping <code>spudcan_damping</code> (unless \
-         set: the scene's, or critical damping 2&radic;(E&middot;D&middot;m) against the soil's elastic stiffness \
-         when the scene gives none), speed \
+         Newton's law with mass <code>spudcan_mass</code> and linear damping <code>spudcan_damping</code> = \
+         <code>spudcan_damping_ratio</code> &times; 2&radic;(E&middot;D&middot;m), a fraction of critical damping \
+         against the soil's elastic stiffness (a calculated parameter: it follows E, D and m), speed \
          limited to the scene's <code>max_speed_m_s</code> (default 1 m/s). A scene whose spudcan is load-driven \
          keeps its own law (servo or Newton).</li>\n</ul>\n<p>Inputs are held constant over each communication \
          step; <code>fmi2DoStep(t, H)</code> advances exactly to t + H in CFL-limited solver steps, so any \
@@ -243,12 +261,15 @@ pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String
          <p><code>canGetAndSetFMUstate</code> and <code>canSerializeFMUstate</code>: a state holds the parameters, \
          inputs, time, the whole particle state and the outputs; after <code>fmi2SetFMUstate</code> the run \
          continues bit-identically, also from a state serialized to bytes and read back (the bytes carry a format \
-         version and the GUID, and are refused by a different build).</p>\n",
+         version, the GUID and a CRC-32, and are refused by a different build or when changed). A state is checked \
+         in full before it is taken (array lengths, indices, finite values within the domain and the solver's \
+         ranges, the scene's particle counts, masses and bodies); one that fails returns fmi2Error naming what is \
+         wrong and leaves the instance as it was.</p>\n",
     );
     h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>unit</th><th>start</th><th>description</th></tr>\n");
     for v in VARIABLES {
         let start = if v.has_start() {
-            start_value(v.id, scene_name, s).map(|x| x.xml()).unwrap_or_default()
+            start_value(v.id, s).map(|x| x.xml()).unwrap_or_default()
         } else {
             String::new()
         };
@@ -273,4 +294,28 @@ pub fn documentation_html(scene_name: &str, s: &SpudcanScene, packaged: &[String
          <code>fmi2SetDebugLogging</code> switch categories on and off.</p>\n</body>\n</html>\n",
     );
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uuid_v5_matches_rfc_4122() {
+        // Python's uuid.uuid5(uuid.NAMESPACE_DNS, "python.org")
+        let dns = [0x6b, 0xa7, 0xb8, 0x10, 0x9d, 0xad, 0x11, 0xd1, 0x80, 0xb4, 0x00, 0xc0, 0x4f, 0xd4, 0x30, 0xc8];
+        assert_eq!(uuid_text(&uuid_v5(&dns, b"python.org")), "886313e1-3b8a-5372-9b90-0c9aee199e5d");
+    }
+
+    #[test]
+    fn the_guid_is_a_version_5_uuid_and_a_function_of_the_table() {
+        let g = guid();
+        assert_eq!(g, guid());
+        let u = g.strip_prefix('{').and_then(|g| g.strip_suffix('}')).expect("braces");
+        let parts: Vec<&str> = u.split('-').collect();
+        assert_eq!(parts.iter().map(|p| p.len()).collect::<Vec<_>>(), [8, 4, 4, 4, 12], "{g}");
+        assert!(u.chars().all(|c| c == '-' || c.is_ascii_hexdigit() && !c.is_ascii_uppercase()), "{g}");
+        assert!(parts[2].starts_with('5'), "version 5: {g}");
+        assert!(matches!(parts[3].as_bytes()[0], b'8' | b'9' | b'a' | b'b'), "RFC 4122 variant: {g}");
+    }
 }

@@ -26,7 +26,6 @@ use crate::kernel::Wendland2D;
 use crate::particles::{Soil, Water};
 use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, volume_coefficient, DragRefine, DragVelocities, Relative};
 use crate::physics::drucker_prager::{moduli, DruckerPrager};
-use crate::physics::eos::Tait;
 use crate::physics::gradient_correction;
 use crate::physics::points::{refresh_velocities, Ctx, PointSet, SoilParams, SoilPoint, WaterParams, WaterPoint};
 use crate::physics::porosity::{soil_water_cover, water_porosity};
@@ -236,7 +235,7 @@ impl Simulation {
             }
         }
         let water = scene.water.as_ref().map(|w| WaterParams {
-            tait: Tait::new(w.density_kg_m3, w.sound_speed_m_s),
+            tait: w.tait(),
             viscosity: w.viscosity_pa_s,
             delta: w.delta_sph,
             // (no gradient pass when δ-SPH is off)
@@ -430,6 +429,12 @@ impl Simulation {
             / n
     }
 
+    /// Sets how body `body` moves from now on (a master's velocity or load
+    /// input, a test's change of schedule).
+    pub fn set_body_motion(&mut self, body: usize, motion: Motion) {
+        self.state.bodies[body].motion = motion;
+    }
+
     /// A copy of the evolving state (for FMU get/set state).
     pub fn save_state(&self) -> SimState {
         self.state.clone()
@@ -619,12 +624,15 @@ impl Simulation {
                 let rho = (1.0 - n) * rho_s;
                 let wr = ctx.ring(s.x[i]);
                 let (g, k) = moduli(s.youngs[i], poisson);
-                // undrained soil carries total stress σ' − p_e I and is stiffened by
-                // Kf/n; drained and undrained soil move with their pore water
+                // undrained soil carries total stress σ' − p_e I; drained and
+                // undrained soil move with their pore water. c is the skeleton's
+                // P-wave speed, the artificial viscosity's (the CFL step adds the
+                // undrained Kf/n: with it in the viscosity, a viscous 9–12 % of the
+                // clay spudcan's resistance at 0.5 m/s vanished at rest)
                 let (sigma_xx, sigma_zz, c) = if sp.drainage.single_phase() {
                     let pe = s.excess_pore_pressure.get(i).copied().unwrap_or(0.0);
                     let (saturated, _) = sp.mixture(n, s.z[i]);
-                    (s.sxx[i] - pe, s.szz[i] - pe, ((k + 4.0 * g / 3.0 + sp.pore_bulk_modulus / n) / (rho * saturated)).sqrt())
+                    (s.sxx[i] - pe, s.szz[i] - pe, ((k + 4.0 * g / 3.0) / (rho * saturated)).sqrt())
                 } else {
                     (s.sxx[i], s.szz[i], ((k + 4.0 * g / 3.0) / rho).sqrt())
                 };
@@ -891,8 +899,10 @@ impl Simulation {
                 }
             }
         }
-        if let Some(pts) = &self.work.soil_pts {
+        if let (Some(pts), Some(sp)) = (&self.work.soil_pts, &self.cfg.soil) {
             let so = self.state.soil.as_ref().expect("soil");
+            // undrained soil: the pore fluid stiffens the P wave, c² + Kf/(n ρ_sat)
+            let kf = sp.pore_bulk_modulus;
             let m = pts
                 .pts
                 .par_iter()
@@ -901,7 +911,8 @@ impl Simulation {
                 .map(|(p, (ax, az))| {
                     let v = (p.vx * p.vx + p.vz * p.vz).sqrt();
                     let a = (ax * ax + az * az).sqrt();
-                    (c * h / (p.c + v)).min(0.25 * (h / a).sqrt())
+                    let cp = if kf > 0.0 { (p.c * p.c + kf / (p.n * p.rho * sp.mixture(p.n, p.z).0)).sqrt() } else { p.c };
+                    (c * h / (cp + v)).min(0.25 * (h / a).sqrt())
                 })
                 .reduce(|| f64::INFINITY, f64::min);
             dt = dt.min(m);
@@ -996,6 +1007,26 @@ impl Simulation {
                     b.near_mass_kg += acc.2;
                     b.contact_count += acc.3;
                 }
+            }
+        }
+        // Soil against the domain's solid edges: the mirrored ghosts carry it, but
+        // their push ∝ ∇W(2d) fades as a particle squeezed towards the wall closes
+        // on its own image (d → 0), so a backstop lands it at Δd/4 (outside the
+        // Δd/2 it starts at, where the ghosts hold it unaided). Measured without
+        // it: the sand spudcan at d/D 0.67 (Δd 0.25 m) pressed a bottom particle
+        // from z = 0.125 to 0.004 m, at porosity 0.12 and σ'zz = −17.7 MPa.
+        if let Some(s) = &mut self.state.soil {
+            let d0 = 0.25 * self.cfg.spacing_m;
+            let walls = &self.cfg.walls;
+            let m = if soil_inertia.is_empty() { &s.mass } else { &*soil_inertia };
+            for i in 0..s.len() {
+                walls.solid_edges_within(s.x[i], s.z[i], 2.0 * d0, |sd, n| {
+                    let f = contact_force(m[i], sd, n, [s.vx[i], s.vz[i]], [s.ax[i], s.az[i]], d0, 0.0, 0.0, step, Normal::Predictor, crate::structures::contact::Stick::Velocity);
+                    if f != [0.0, 0.0] {
+                        s.ax[i] += f[0] / m[i];
+                        s.az[i] += f[1] / m[i];
+                    }
+                });
             }
         }
         // the reaction of ghost-walled bodies' mirrored water
@@ -1130,7 +1161,7 @@ impl Simulation {
         {
             refresh_velocities(&mut pts.pts, &mut ghost.pts, &s.vx, &s.vz, &self.cfg.walls.mirrors);
             let dp = sp.dp;
-            let Soil { porosity, sxx, szz, sxz, shh, plastic_strain, dn, dsxx, dszz, dsxz, dshh, lambda_dot, cohesion, youngs, kgc, excess_pore_pressure, .. } = s;
+            let Soil { z, porosity, sxx, szz, sxz, shh, plastic_strain, dn, dsxx, dszz, dsxz, dshh, lambda_dot, cohesion, youngs, kgc, excess_pore_pressure, .. } = s;
             soil_strain_rates(
                 &ctx,
                 sp,
@@ -1139,13 +1170,17 @@ impl Simulation {
                 SoilStressIn { sxx, szz, sxz, shh, youngs, cohesion },
                 SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc },
                 &self.state.nbr.ss,
+                &self.cfg.walls.mirrors,
             );
             if !excess_pore_pressure.is_empty() {
                 // undrained: dp_e/dt = −(Kf/n) ∇·v, with ∇·v = (dn/dt)/(1 − n), the
-                // volumetric rate σ' sees too
+                // volumetric rate σ' sees too; the pore water cavitates rather than
+                // fall below its vapour pressure (still water + p_e ≥ p_min)
                 let kf = sp.pore_bulk_modulus;
-                (&mut *excess_pore_pressure, &*porosity, &*dn).into_par_iter().with_min_len(1024).for_each(|(pe, n, dn)| {
-                    *pe -= dt * kf * dn / (n * (1.0 - n));
+                let still = sp.still_water;
+                (&mut *excess_pore_pressure, &*porosity, &*dn, &*z).into_par_iter().with_min_len(1024).for_each(|(pe, n, dn, z)| {
+                    let floor = still.map_or(f64::NEG_INFINITY, |w| w.tait.p_min - w.pressure(*z));
+                    *pe = (*pe - dt * kf * dn / (n * (1.0 - n))).max(floor);
                 });
             }
             (porosity, sxx, szz, sxz, shh, plastic_strain).into_par_iter().enumerate().with_min_len(1024).for_each(

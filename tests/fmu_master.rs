@@ -138,7 +138,7 @@ fn wrong_call_order_and_negative_spacing() {
 fn get_string_and_boolean() {
     let mut s = Slave::new("strings");
     assert_eq!(s.init(SPACING), OK);
-    // the FMU has no String variable: asking for one by a Real's reference is an error
+    // asking for a String by a Real's reference is an error
     let vr = [by_name("spacing").unwrap().vr];
     let mut p: [*const c_char; 1] = [null()];
     let bvr = [by_name("load_control").unwrap().vr];
@@ -156,7 +156,9 @@ fn get_string_and_boolean() {
         assert_eq!((s.lib.fmi2GetInteger)(s.c, ivr.as_ptr(), 1, n.as_mut_ptr()), OK);
     }
     assert_eq!(b[0], 0);
-    assert!(n[0] > 1000, "particle_count = {}", n[0]);
+    let mut scene = mudline::Scene::from_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/spudcan_sand.toml")).unwrap();
+    scene.simulation.spacing_m = SPACING;
+    assert_eq!(n[0] as usize, mudline::Simulation::new(scene).unwrap().particle_count(), "particle_count");
 }
 
 #[test]

@@ -21,8 +21,8 @@ fn scene(name: &str, spacing: f64) -> Scene {
 fn the_refusal_names_spacing_the_estimate_and_the_limit() {
     let s = scene("spudcan_sand.toml", 0.003);
     let e = check_fits_in(&s, 3.0e9, "a 3 GB test limit").unwrap_err();
-    // 12 m x 10 m of water and 12 m x 7 m of soil at 3 mm: 2.27e7 sites
-    assert!(e.starts_with("spacing (scene key simulation.spacing_m) = 0.003 m: the simulation would need about 46."), "{e}");
+    // 12 m x 7 m of drained soil at 3 mm: 9.34e6 sites
+    assert!(e.starts_with("spacing (scene key simulation.spacing_m) = 0.003 m: the simulation would need about 19."), "{e}");
     assert!(e.contains("more than the 3.00 GB this process can still allocate (a 3 GB test limit)"), "{e}");
     assert!(e.contains("a spacing of at least 0.0"), "{e}");
     let fits: f64 = e.rsplit("at least ").next().unwrap().split(' ').next().unwrap().parse().unwrap();
@@ -33,7 +33,7 @@ fn the_refusal_names_spacing_the_estimate_and_the_limit() {
 /// fmi2ExitInitializationMode with a spacing too fine for the memory returns
 /// fmi2Error with the estimate in the log. In a child process under
 /// `ulimit -v 3000000` (`the_host_survives_under_a_3_gb_address_space_limit`,
-/// MUDLINE_MEMORY_CHILD set) the spacing is issue 22's 0.003 m (46 GB) and the
+/// MUDLINE_MEMORY_CHILD set) the spacing is issue 22's 0.003 m (19 GB) and the
 /// child prints a marker; run as it is, 0.001 m (418 GB), too fine for any
 /// machine this runs on (and still within the scene check's 2e8 lattice sites).
 #[test]

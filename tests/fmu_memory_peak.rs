@@ -23,7 +23,9 @@ fn status_bytes(key: &str) -> f64 {
 /// BYTES_PER_PARTICLE.
 #[test]
 fn the_estimate_bounds_what_a_simulation_takes() {
-    let s = scene("spudcan_clay.toml", 0.25);
+    // the coupled clay: both phases, the most memory per particle
+    let mut s = scene("spudcan_clay.toml", 0.25);
+    s.set_drainage(mudline::scene::Drainage::Coupled).unwrap();
     let before = status_bytes("VmRSS:");
     // first, before the other builds raise the peak
     let mut sim = Simulation::new(s).unwrap();
@@ -32,7 +34,7 @@ fn the_estimate_bounds_what_a_simulation_takes() {
     }
     let n = sim.particle_count() as f64;
     let per = (status_bytes("VmHWM:") - before) / n;
-    eprintln!("clay at 0.25 m: {n} particles, peak resident growth {per:.0} B per particle, bytes_per_particle {:.0}", sim.bytes_per_particle());
+    eprintln!("coupled clay at 0.25 m: {n} particles, peak resident growth {per:.0} B per particle, bytes_per_particle {:.0}", sim.bytes_per_particle());
     assert!(n > 10_000.0);
     assert!(per < BYTES_PER_PARTICLE, "{per} B per particle measured, BYTES_PER_PARTICLE = {BYTES_PER_PARTICLE}");
     assert!(sim.bytes_per_particle() < BYTES_PER_PARTICLE);

@@ -1,5 +1,7 @@
 //! Tait equation of state for weakly compressible water (method.md §1, Eq. 12):
-//! p̃ = B [(ρ̃/ρ̃0)^χ − 1], χ = 7, B = ρ̃0 cf² / χ.
+//! p̃ = B [(ρ̃/ρ̃0)^χ − 1], χ = 7, B = ρ̃0 cf² / χ, bounded below by the
+//! cavitation pressure (water cannot carry a pressure below its vapour
+//! pressure; gauge pressures here, 0 at the atmosphere).
 
 use serde::{Deserialize, Serialize};
 
@@ -11,11 +13,19 @@ pub struct Tait {
     pub c0: f64,
     /// B = ρ̃0 cf² / 7 [Pa].
     pub b: f64,
+    /// Lowest pressure (gauge): vapour pressure less atmospheric [Pa];
+    /// −∞ where the scene does not bound it.
+    pub p_min: f64,
 }
 
 impl Tait {
     pub fn new(rho0: f64, c0: f64) -> Self {
-        Self { rho0, c0, b: rho0 * c0 * c0 / 7.0 }
+        Self { rho0, c0, b: rho0 * c0 * c0 / 7.0, p_min: f64::NEG_INFINITY }
+    }
+
+    /// The same water cavitating at gauge pressure `p_min` [Pa].
+    pub fn with_cavitation(self, p_min: f64) -> Self {
+        Self { p_min, ..self }
     }
 
     /// Pressure [Pa] of intrinsic density ρ̃ [kg/m³].
@@ -24,7 +34,7 @@ impl Tait {
         let r = rho_intrinsic / self.rho0;
         let r2 = r * r;
         let r3 = r2 * r;
-        self.b * (r3 * r3 * r - 1.0)
+        (self.b * (r3 * r3 * r - 1.0)).max(self.p_min)
     }
 
     /// Intrinsic density [kg/m³] at pressure p [Pa] (inverse of [`Tait::pressure`]).
@@ -81,6 +91,15 @@ mod tests {
         let e = 1e-6;
         let k = (t.pressure(1000.0 + e) - t.pressure(1000.0 - e)) / (2.0 * e) * 1000.0;
         assert!((k / (1000.0 * 97.5 * 97.5) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn pressure_stops_at_the_cavitation_pressure() {
+        let t = Tait::new(1000.0, 97.5).with_cavitation(-99_000.0);
+        assert_eq!(t.pressure(0.5 * 1000.0), -99_000.0);
+        let rho = t.density(-50_000.0);
+        assert!((t.pressure(rho) + 50_000.0).abs() < 1e-6 * 5e4, "above the floor the equation is unchanged");
+        assert_eq!(Tait::new(1000.0, 97.5).pressure(500.0), Tait::new(1000.0, 97.5).b * (0.5f64.powi(7) - 1.0));
     }
 
     /// Still water is in equilibrium: −dp/dz = ρ̃(z) g to the finite-difference error.

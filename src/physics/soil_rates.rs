@@ -131,6 +131,7 @@ pub fn soil_strain_rates(
     stress: SoilStressIn,
     out: SoilRatesOut,
     ss: &Neighbours,
+    mirrors: &[super::walls::Mirror],
 ) {
     let k = ctx.kernel;
     let r2max = k.support_sq;
@@ -152,11 +153,33 @@ pub fn soil_strain_rates(
                 vr_sum += pj.area * wk * pj.vx;
                 w_sum += pj.area * wk;
                 let (gx, gz) = corrected_own([pi.m11, pi.m12, pi.m22], f * dx, f * dz);
-                let (vjx, vjz) = (pj.vx - pi.vx, pj.vz - pi.vz);
-                lxx += pj.area * vjx * gx;
-                lxz += pj.area * vjx * gz;
-                lzx += pj.area * vjz * gx;
-                lzz += pj.area * vjz * gz;
+                let mi = (pj.mirror != u32::MAX).then(|| &mirrors[pj.mirror as usize]).filter(|m| m.v != m.q);
+                if let Some(m) = mi {
+                    // A no-slip image reverses the tangential velocity: right for the
+                    // shear ∂v_t/∂n across the wall, wrong for ∂v_t/∂t along it, where
+                    // the wall row would see a lateral extension cancelled by its
+                    // images and squeeze up (the bottom row under the sand spudcan at
+                    // d/D 0.67, Δd 0.25 m: 8–10 MPa and porosity 0.28 against 1.3 MPa
+                    // and 0.46 one row up). So the tangential derivatives take the
+                    // free-slip image Q v, the normal ones the no-slip image:
+                    // L = Σ A [(Q v − v_i) ⊗ g + (V v − Q v) ⊗ (n n·g)], n nᵀ = (I − Q)/2.
+                    let src = &soil.pts[pj.src as usize];
+                    let q = &m.q;
+                    let (fx, fz) = (q[0] * src.vx + q[1] * src.vz, q[2] * src.vx + q[3] * src.vz);
+                    let (nx, nz) = (0.5 * ((1.0 - q[0]) * gx - q[1] * gz), 0.5 * (-q[2] * gx + (1.0 - q[3]) * gz));
+                    let (ax_, az_) = (fx - pi.vx, fz - pi.vz);
+                    let (bx, bz) = (pj.vx - fx, pj.vz - fz);
+                    lxx += pj.area * (ax_ * gx + bx * nx);
+                    lxz += pj.area * (ax_ * gz + bx * nz);
+                    lzx += pj.area * (az_ * gx + bz * nx);
+                    lzz += pj.area * (az_ * gz + bz * nz);
+                } else {
+                    let (vjx, vjz) = (pj.vx - pi.vx, pj.vz - pi.vz);
+                    lxx += pj.area * vjx * gx;
+                    lxz += pj.area * vjx * gz;
+                    lzx += pj.area * vjz * gx;
+                    lzz += pj.area * vjz * gz;
+                }
             };
             ss.each(i, &soil.pts, &ghost.pts, pi.x, pi.z, r2max, |_, _, pj, dx, dz, r2| pair(pj, dx, dz, r2));
             // Hoop strain rate v_r/r from the kernel-averaged v_r (its limit ∂v_r/∂r

@@ -555,6 +555,25 @@ impl Walls {
         *g = self.mirror_soil(m, src, g.src, mp);
     }
 
+    /// The domain walls a particle at (x, z) is within `d0` of, as (signed
+    /// distance, inward normal): the solid edges (no-slip and free-slip), not
+    /// the axis or open edges.
+    pub fn solid_edges_within(&self, x: f64, z: f64, d0: f64, mut f: impl FnMut(f64, [f64; 2])) {
+        let solid = |k: WallKind| matches!(k, WallKind::NoSlip | WallKind::FreeSlip);
+        if solid(self.left) && x - self.x_min < d0 {
+            f(x - self.x_min, [1.0, 0.0]);
+        }
+        if solid(self.right) && self.x_max - x < d0 {
+            f(self.x_max - x, [-1.0, 0.0]);
+        }
+        if solid(self.bottom) && z - self.z_min < d0 {
+            f(z - self.z_min, [0.0, 1.0]);
+        }
+        if solid(self.top) && self.z_max - z < d0 {
+            f(self.z_max - z, [0.0, -1.0]);
+        }
+    }
+
     /// Reflects particles that crossed a domain wall back into the domain
     /// (position mirrored, normal velocity reversed) and returns how many did. A
     /// particle beyond an open edge is returned as Err(index).

@@ -238,17 +238,46 @@ pub struct WaterSection {
     /// and the particles blow apart.
     #[serde(default = "default_art_pressure")]
     pub artificial_pressure: f64,
+    /// Vapour pressure of the water, absolute [Pa] (default 2,340 Pa, fresh
+    /// water at 20 °C; sea water at 5–15 °C is 0.9–1.7 kPa): the water
+    /// cavitates rather than carry a lower pressure.
+    #[serde(default = "default_vapour_pressure")]
+    pub vapour_pressure_pa: f64,
+    /// Atmospheric pressure at the water's surface [Pa] (default 101,325 Pa):
+    /// pressures in the solver are gauge, so the water cavitates at
+    /// vapour_pressure_pa − atmospheric_pressure_pa. A scene whose still-water
+    /// level stands for deeper water adds the water above to this.
+    #[serde(default = "default_atmospheric_pressure")]
+    pub atmospheric_pressure_pa: f64,
     /// Still-water level used as reference for excess pore pressure [m].
     pub reference_level_m: f64,
     pub regions: Vec<Region>,
 }
 
+fn default_vapour_pressure() -> f64 {
+    2340.0
+}
+
+fn default_atmospheric_pressure() -> f64 {
+    101_325.0
+}
+
 impl WaterSection {
+    /// The water's equation of state, cavitating at the vapour pressure.
+    pub fn tait(&self) -> crate::physics::eos::Tait {
+        crate::physics::eos::Tait::new(self.density_kg_m3, self.sound_speed_m_s).with_cavitation(self.cavitation_pressure_pa())
+    }
+
+    /// Gauge pressure at which the water cavitates [Pa].
+    pub fn cavitation_pressure_pa(&self) -> f64 {
+        self.vapour_pressure_pa - self.atmospheric_pressure_pa
+    }
+
     /// The still water of the scene (level `reference_level_m`): the pore
     /// water of drained and undrained soil.
     pub fn still_water(&self, gravity_m_s2: f64) -> crate::physics::eos::StillWater {
         crate::physics::eos::StillWater {
-            tait: crate::physics::eos::Tait::new(self.density_kg_m3, self.sound_speed_m_s),
+            tait: self.tait(),
             gravity: gravity_m_s2,
             level_m: self.reference_level_m,
         }
@@ -406,6 +435,21 @@ pub enum Drainage {
 }
 
 impl Drainage {
+    pub const ALL: [Drainage; 3] = [Drainage::Coupled, Drainage::Drained, Drainage::Undrained];
+
+    /// The name the scene key `soil.drainage` (and the FMU's `drainage`) uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Drainage::Coupled => "coupled",
+            Drainage::Drained => "drained",
+            Drainage::Undrained => "undrained",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Drainage> {
+        Self::ALL.into_iter().find(|d| d.name() == name)
+    }
+
     /// Drained and undrained soil: one set of particles carries the mixture.
     pub fn single_phase(self) -> bool {
         self != Drainage::Coupled

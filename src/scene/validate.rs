@@ -172,6 +172,13 @@ impl Scene {
             positive("water.density_kg_m3", w.density_kg_m3)?;
             positive("water.sound_speed_m_s", w.sound_speed_m_s)?;
             non_negative("water.viscosity_pa_s", w.viscosity_pa_s)?;
+            non_negative("water.vapour_pressure_pa", w.vapour_pressure_pa)?;
+            if !(w.atmospheric_pressure_pa.is_finite() && w.atmospheric_pressure_pa > w.vapour_pressure_pa) {
+                return Err(SceneError::new(
+                    "water.atmospheric_pressure_pa",
+                    format!("= {}: must be a finite number above water.vapour_pressure_pa ({} Pa)", w.atmospheric_pressure_pa, w.vapour_pressure_pa),
+                ));
+            }
             range("water.delta_sph", w.delta_sph, 0.0, true, 1.0, true)?;
             range("water.packing_relaxation", w.packing_relaxation, 0.0, true, 0.5, true)?;
             if let Some(dw) = w.free_water_spacing_ratio {

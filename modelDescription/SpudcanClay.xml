@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="SpudcanClay"
-  guid="{5a16421a-2466-5e1f-a81d-69aa76878d63}"
+  guid="{73951ab5-3a86-5021-9a47-c643b72b8e65}"
   description="Spudcan penetration into saturated soil (two-phase SPH, mudline), scene: Spudcan in kaolin clay (Case 2). Velocity or load in, penetration resistance and pore pressure out"
   author="mudline developers"
   version="0.1.0"
@@ -117,73 +117,76 @@
       <Real min="0" start="0.2"/>
     </ScalarVariable>
     <!-- 15 -->
+    <ScalarVariable name="drainage" valueReference="16" description="Drainage model of the soil: coupled (the two-phase mixture, water particles in the pores), drained (effective stress under still hydrostatic pore water) or undrained (excess pore pressure from the skeleton&apos;s volumetric strain, no relative flow); start: the scene&apos;s model (scene key soil.drainage)" causality="parameter" variability="fixed" initial="exact">
+      <String start="undrained"/>
+    </ScalarVariable>
+    <!-- 16 -->
     <ScalarVariable name="spudcan_damping" valueReference="14" description="Linear damping of the spudcan in load control: spudcan_damping_ratio x 2 sqrt(youngs_modulus x diameter x spudcan_mass)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N.s/m"/>
     </ScalarVariable>
-    <!-- 16 -->
+    <!-- 17 -->
     <ScalarVariable name="velocity" valueReference="20" description="Spudcan velocity, downward positive (velocity control); held over each communication step" causality="input" variability="continuous">
       <Real unit="m/s" start="0.5"/>
     </ScalarVariable>
-    <!-- 17 -->
+    <!-- 18 -->
     <ScalarVariable name="load" valueReference="21" description="Vertical load on the spudcan, downward positive (load control); held over each communication step" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 18 -->
+    <!-- 19 -->
     <ScalarVariable name="penetration" valueReference="30" description="Depth of the lowest point of the spudcan&apos;s widest section below the original mudline" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 19 -->
+    <!-- 20 -->
     <ScalarVariable name="penetration_over_diameter" valueReference="42" description="penetration over the spudcan&apos;s diameter, d/D" causality="output" variability="continuous" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <!-- 20 -->
+    <!-- 21 -->
     <ScalarVariable name="tip_depth" valueReference="31" description="Depth of the spudcan tip below the original mudline" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 21 -->
+    <!-- 22 -->
     <ScalarVariable name="resistance_force" valueReference="32" description="Vertical force of soil and water on the spudcan, upward positive, averaged over the last communication step (its impulse over the step divided by the step&apos;s length), so it depends on the step size; resistance_force_now is the value at the communication point" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 22 -->
+    <!-- 23 -->
     <ScalarVariable name="resistance" valueReference="33" description="resistance_force over the spudcan&apos;s plan area pi D^2/4 (averaged over the last communication step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <!-- 23 -->
+    <!-- 24 -->
     <ScalarVariable name="resistance_force_now" valueReference="40" description="Vertical force of soil and water on the spudcan, upward positive, at the communication point: the force of the last solver step (at most one stable_time_step before the point); penalty contact makes it spiky" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 24 -->
+    <!-- 25 -->
     <ScalarVariable name="resistance_now" valueReference="41" description="resistance_force_now over the spudcan&apos;s plan area pi D^2/4" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <!-- 25 -->
+    <!-- 26 -->
     <ScalarVariable name="pore_pressure_base" valueReference="34" description="Pore water pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <!-- 26 -->
+    <!-- 27 -->
     <ScalarVariable name="excess_pore_pressure_base" valueReference="35" description="Excess (above hydrostatic) pore pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <!-- 27 -->
-    <ScalarVariable name="max_excess_pore_pressure" valueReference="36" description="Largest excess pore pressure over all water particles" causality="output" variability="continuous" initial="calculated">
+    <!-- 28 -->
+    <ScalarVariable name="max_excess_pore_pressure" valueReference="36" description="Largest excess pore pressure: over the water particles (coupled), over the soil particles (undrained; 0 when drained)" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
-    <!-- 28 -->
+    <!-- 29 -->
     <ScalarVariable name="spudcan_velocity" valueReference="37" description="Spudcan velocity over the last solver step, downward positive" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 29 -->
+    <!-- 30 -->
     <ScalarVariable name="stable_time_step" valueReference="38" description="CFL-stable solver time step of the last evaluation (0 before the first step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
-    <!-- 30 -->
+    <!-- 31 -->
     <ScalarVariable name="particle_count" valueReference="39" description="Number of soil and water particles" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="18" dependencies=""/>
       <Unknown index="19" dependencies=""/>
       <Unknown index="20" dependencies=""/>
       <Unknown index="21" dependencies=""/>
@@ -196,10 +199,10 @@
       <Unknown index="28" dependencies=""/>
       <Unknown index="29" dependencies=""/>
       <Unknown index="30" dependencies=""/>
+      <Unknown index="31" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="15"/>
-      <Unknown index="18"/>
+      <Unknown index="16"/>
       <Unknown index="19"/>
       <Unknown index="20"/>
       <Unknown index="21"/>
@@ -212,6 +215,7 @@
       <Unknown index="28"/>
       <Unknown index="29"/>
       <Unknown index="30"/>
+      <Unknown index="31"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -123,7 +123,9 @@ pub fn surface_level(sim: &Simulation, x: f64) -> f64 {
 /// soil, over the soil particles [Pa].
 pub fn max_excess_pore_pressure(sim: &Simulation) -> f64 {
     let water = sim.state.water.as_ref().map(|w| (0..w.len()).map(|a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).fold(f64::NEG_INFINITY, f64::max));
-    let soil = sim.state.soil.as_ref().map(|s| s.excess_pore_pressure.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+    // drained soil has no excess pore pressure: its maximum is 0
+    let drained = sim.cfg.soil.as_ref().is_some_and(|sp| sp.drainage == crate::scene::Drainage::Drained);
+    let soil = sim.state.soil.as_ref().map(|s| s.excess_pore_pressure.iter().cloned().fold(if drained { 0.0 } else { f64::NEG_INFINITY }, f64::max));
     match (water, soil) {
         (Some(w), Some(s)) if s.is_finite() => w.max(s),
         (_, Some(s)) if s.is_finite() => s,

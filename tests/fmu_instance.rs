@@ -279,6 +279,7 @@ fn every_start_value_written_gives_the_scenes_own_run() {
         let r = match st {
             mudline::fmi::variables::Value::Real(x) => b.call(Call::SetReal, |i| i.set_real(&[v.vr], &[x])),
             mudline::fmi::variables::Value::Boolean(x) => b.call(Call::SetBoolean, |i| i.set_boolean(&[v.vr], &[x])),
+            mudline::fmi::variables::Value::String(x) => b.call(Call::SetString, |i| i.set_string(&[v.vr], &[Some(x.as_str())])),
             other => panic!("{}: {other:?}", v.name),
         };
         assert_eq!(r, Status::Ok, "{}: {:#?}", v.name, b.log);

@@ -60,7 +60,10 @@ fn elements_in_schema_order_and_everything_declared() {
     // parameters carry the sand scene's values; the clay FMU's its own
     assert!(x.contains("<Real unit=\"deg\" min=\"0\" max=\"90\" start=\"31.5\"/>"));
     assert!(rendered("SpudcanClay", "spudcan_clay.toml").contains("<Real unit=\"deg\" min=\"0\" max=\"90\" start=\"23\"/>"));
-    assert!(!x.contains("<String"), "no scene parameter: each FMU runs its own scene");
+    // no scene parameter (each FMU runs its own scene): the one String is the drainage model, the scene's
+    assert_eq!(x.matches("<String").count(), 1);
+    assert!(x.contains("<String start=\"drained\"/>"));
+    assert!(rendered("SpudcanClay", "spudcan_clay.toml").contains("<String start=\"undrained\"/>"));
     let n_params = VARIABLES.iter().filter(|v| v.causality == Causality::Parameter).count();
     assert_eq!(x.matches("causality=\"parameter\" variability=\"fixed\" initial=\"exact\"").count(), n_params);
     // the derived damping is a calculated parameter (no start value), listed among the initial unknowns

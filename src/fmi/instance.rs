@@ -439,7 +439,7 @@ impl Instance {
                 ));
             }
         }
-        run.sim.state.bodies[run.body].motion = run.control.motion(velocity, load);
+        run.sim.set_body_motion(run.body, run.control.motion(velocity, load));
         let steps0 = run.sim.steps();
         let t0 = Instant::now();
         let result = run.sim.advance_to(target - start);
@@ -490,6 +490,9 @@ impl Instance {
         match (v.id, v.ty) {
             (Id::LoadControl, _) if self.overrides.load_control.is_some() => {
                 return Ok(Value::Boolean(self.overrides.load_control.unwrap_or(false)))
+            }
+            (Id::Drainage, _) if self.overrides.drainage.is_some() => {
+                return Ok(Value::String(self.overrides.drainage.map(|d| d.name()).unwrap_or_default().to_string()))
             }
             (_, Type::Real) => {
                 if let Some(x) = self.overrides.reals.get(&v.vr) {
@@ -711,6 +714,13 @@ impl Instance {
                     continue;
                 }
                 Err(s) => return s,
+            }
+            if v.id == Id::Drainage {
+                let Some(d) = crate::scene::Drainage::from_name(x.trim()) else {
+                    let allowed: Vec<&str> = crate::scene::Drainage::ALL.iter().map(|d| d.name()).collect();
+                    return self.error(format!("fmi2SetString: `drainage` = {x:?}: must be one of {}", allowed.join(", ")));
+                };
+                self.overrides.drainage = Some(d);
             }
         }
         status

@@ -4,7 +4,7 @@
 //! inputs.
 
 use super::variables::{by_id, Id, VARIABLES};
-use crate::scene::{BodySection, LoadMethod, MotionSection, Scene, SceneError, ShapeSection, SoilSection};
+use crate::scene::{BodySection, Drainage, LoadMethod, MotionSection, Scene, SceneError, ShapeSection, SoilSection};
 use crate::structures::Motion;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -174,6 +174,7 @@ pub fn load_scene(value: &str, resources: Option<&Path>) -> Result<SpudcanScene,
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Overrides {
     pub load_control: Option<bool>,
+    pub drainage: Option<Drainage>,
     pub reals: BTreeMap<u32, f64>,
 }
 
@@ -224,6 +225,11 @@ impl Control {
 pub fn configure(base: &SpudcanScene, o: &Overrides, velocity: f64, load: f64) -> Result<(Scene, Control), String> {
     let mut scene = base.scene.clone();
     let bi = base.body;
+    if let Some(d) = o.drainage {
+        if d != base.soil().drainage {
+            scene.set_drainage(d).map_err(|e| format!("drainage = \"{}\" (scene key soil.drainage): {}: {}", d.name(), e.key, e.message))?;
+        }
+    }
     let real = |id: Id, scene_value: f64| o.real(id).unwrap_or(scene_value);
     scene.simulation.spacing_m = real(Id::Spacing, scene.simulation.spacing_m);
     {

@@ -87,6 +87,7 @@ pub enum Id {
     Permeability,
     GrainDensity,
     InterfaceFriction,
+    Drainage,
     // calculated parameters
     SpudcanDamping,
     // inputs
@@ -270,6 +271,8 @@ pub const VARIABLES: &[Variable] = &[
         "Density of the soil grains"),
     var!(InterfaceFriction, "interface_friction", 13, Real, Parameter, Fixed, None, Some(0.0), None, Some("bodies[spudcan].soil_friction"),
         "Coulomb friction coefficient tan(delta) between spudcan and soil"),
+    var!(Drainage, "drainage", 16, String, Parameter, Fixed, None, None, None, Some("soil.drainage"),
+        "Drainage model of the soil: coupled (the two-phase mixture, water particles in the pores), drained (effective stress under still hydrostatic pore water) or undrained (excess pore pressure from the skeleton's volumetric strain, no relative flow); start: the scene's model"),
     var!(SpudcanDamping, "spudcan_damping", 14, Real, CalculatedParameter, Fixed, Some("N.s/m"), None, None, None,
         "Linear damping of the spudcan in load control: spudcan_damping_ratio x 2 sqrt(youngs_modulus x diameter x spudcan_mass)"),
     var!(Velocity, "velocity", 20, Real, Input, Continuous, Some("m/s"), None, None, None,
@@ -295,7 +298,7 @@ pub const VARIABLES: &[Variable] = &[
     var!(ExcessPorePressureBase, "excess_pore_pressure_base", 35, Real, Output, Continuous, Some("Pa"), None, None, None,
         "Excess (above hydrostatic) pore pressure one particle spacing below the spudcan tip"),
     var!(MaxExcessPorePressure, "max_excess_pore_pressure", 36, Real, Output, Continuous, Some("Pa"), None, None, None,
-        "Largest excess pore pressure over all water particles"),
+        "Largest excess pore pressure: over the water particles (coupled), over the soil particles (undrained; 0 when drained)"),
     var!(SpudcanVelocity, "spudcan_velocity", 37, Real, Output, Continuous, Some("m/s"), None, None, None,
         "Spudcan velocity over the last solver step, downward positive"),
     var!(StableTimeStep, "stable_time_step", 38, Real, Output, Continuous, Some("s"), None, None, None,
@@ -370,6 +373,7 @@ pub fn start_value(id: Id, s: &SpudcanScene) -> Option<Value> {
         Id::Permeability => Real(s.soil().permeability_m_s),
         Id::GrainDensity => Real(s.soil().grain_density_kg_m3),
         Id::InterfaceFriction => Real(s.body().soil_friction),
+        Id::Drainage => String(s.soil().drainage.name().to_string()),
         Id::Velocity => Real(s.start_velocity_m_s()),
         Id::Load => Real(s.start_load_n()),
         _ => return None,

@@ -248,7 +248,7 @@ def _start_values(fmu):
     out = {}
     for v in md.modelVariables:
         if v.causality in ("parameter", "input") and v.start is not None:
-            out[v.name] = (v.start in ("true", "1")) if v.type == "Boolean" else float(v.start)
+            out[v.name] = {"Boolean": lambda x: x in ("true", "1"), "String": str}.get(v.type, float)(v.start)
     return out
 
 
@@ -268,6 +268,7 @@ def test_every_start_value_written_gives_the_scenes_own_run(which, request):
     assert starts["diameter"] == scene["bodies"][0]["shape"]["diameter_m"]
     assert starts["friction_angle"] == scene["soil"]["friction_angle_deg"]
     assert starts["velocity"] == -scene["bodies"][0]["motion"]["table"][0][2]
+    assert starts["drainage"] == scene["soil"]["drainage"]
     coarse = {"spacing": 1.0}
     kw = dict(stop_time=1.0, output_interval=0.1, output=["resistance_force", "penetration_over_diameter"])
     alone = simulate_fmu(fmu, start_values=coarse, **kw)
@@ -300,6 +301,22 @@ def test_main_job_clay_reaches_the_target_d_over_d(clay_fmu, tmp_path):  # clay_
     np.testing.assert_allclose(np.array(pen) / 12.5, dd, rtol=1e-12, atol=1e-12)
     # the clay scene's own speed, 0.5 m/s
     assert (pen[-1] - pen[0]) / (t[-1] - t[0]) == pytest.approx(0.5, rel=1e-9)
+
+
+def test_jackup_preload_holds_the_full_preload(fmu, tmp_path):  # fmu: built
+    # issue 21, item 5: the drained sand carries the held preload; settlement over
+    # the second half of the hold < 0.5 % of D
+    import re
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    p = subprocess.run([sys.executable, str(ROOT / "examples" / "jackup_preload.py"), "--short", "--out", str(tmp_path)],
+                       check=True, capture_output=True, text=True)
+    m = re.search(r"settlement ([-+][\d.]+) m \(([-+][\d.]+) % of D", p.stdout)
+    assert m, p.stdout
+    assert abs(float(m.group(2))) < 0.5, p.stdout
 
 
 def test_get_set_state_rollback_reproduces_outputs_exactly(fmu, unzipped):

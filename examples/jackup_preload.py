@@ -64,6 +64,8 @@ def main():
                     help="communication step [s]; explicit coupling of the leg spring to the spudcan's mass needs it "
                          "well below their period")
     ap.add_argument("--phase", type=float, help="duration of each preload phase [s] (default 0.3 with --short, else 0.5)")
+    ap.add_argument("--hold", type=float,
+                    help="how long the full preload is held [s] (default 8 with --short, else 20)")
     ap.add_argument("--hull-weight", type=float, default=3.0e6, help="hull weight on the leg before preload [N]")
     ap.add_argument("--ballast", type=float, default=2.0e6, help="ballast added per preload step [N]")
     ap.add_argument("--ballast-steps", type=int, default=3, help="number of preload steps")
@@ -83,12 +85,13 @@ def main():
     spacing = args.spacing or (0.4 if args.short else 0.3)
     h = args.step
     phase = args.phase or (0.3 if args.short else 0.5)
+    hold = args.hold or (8.0 if args.short else 20.0)
 
     w0 = args.hull_weight
     w_full = w0 + args.ballast_steps * args.ballast
     phases = [(phase, w0)]  # settle under the hull's weight
     phases += [(phase, w0 + i * args.ballast) for i in range(1, args.ballast_steps + 1)]
-    phases += [(phase, w_full), (phase, w0)]  # hold the full preload, then dump the ballast
+    phases += [(hold, w_full), (phase, w0)]  # hold the full preload, then dump the ballast
     t_preload = sum(d for d, _ in phases)
 
     k = args.leg_stiffness
@@ -99,6 +102,7 @@ def main():
     fmu_file = args.fmu or str(ROOT / "target" / "fmu" / {"sand": "Spudcan.fmu", "clay": "SpudcanClay.fmu"}[args.scene])
     md = read_model_description(fmu_file)
     vr = {v.name: v.valueReference for v in md.modelVariables}
+    diameter = float(next(v.start for v in md.modelVariables if v.name == "diameter"))
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu_file),
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="leg")
     fmu.instantiate()
@@ -192,6 +196,18 @@ def main():
     i_max = int(np.argmax(pre[:, 1]))
     print(f"tip depth {pre[0, 4]:.3f} m under the hull weight {w0:.3g} N, {pre[i_max:, 4].max():.3f} m after "
           f"the full preload {w_full:.3g} N, {pre[-1, 4]:.3f} m after unloading to {pre[-1, 1]:.3g} N")
+    # the hold of the full preload, its second half (the first lets the leg and hull come to rest)
+    t_pre = pre[:, 0] - t_switch
+    t_hold0 = sum(d for d, _ in phases[:-2]) + 0.5 * hold
+    t_hold1 = sum(d for d, _ in phases[:-1])
+    in_hold = (t_pre >= t_hold0) & (t_pre <= t_hold1)
+    if in_hold.sum() >= 2:
+        tip = pre[in_hold, 4]
+        last = in_hold & (t_pre >= t_hold1 - 1.0)
+        rate = np.polyfit(pre[last, 0], pre[last, 4], 1)[0] if last.sum() >= 2 else float("nan")
+        print(f"hold of the full preload {w_full:.3g} N, its last {t_hold1 - t_hold0:.2f} s: settlement "
+              f"{tip[-1] - tip[0]:+.4f} m ({100 * (tip[-1] - tip[0]) / diameter:+.3f} % of D = {diameter} m), "
+              f"{1e3 * rate:+.2f} mm/s over its last second")
     return 0
 
 

@@ -2,7 +2,7 @@
 //!
 //! Two-phase mixture SPH for saturated soil, water and rigid structures, after
 //! Wu, Wang, Wang & Wang (2018, IJCM 15(7) 1850135); see
-//! `../shared/reference/method.md` for the equations and where we depart from
+//! `docs/method.md` for the equations and where we depart from
 //! the paper. Drucker–Prager soil particles and weakly compressible water
 //! particles are superimposed, coupled by pore pressure and semi-implicit Darcy
 //! drag; rigid polygons touch both phases through frictional sliding contact.

@@ -38,7 +38,7 @@ PAPER = {"sand": [(0.3, 550e3)], "clay": [(0.4, 60e3), (0.8, 130e3)]}
 
 def read_series(path):
     with open(path) as f:
-        rows = list(csv.reader(f))
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]  # (the end mark)
     head = [h.split(" [")[0] for h in rows[0]]
     data = np.array([[float(x) for x in r] for r in rows[1:]])
     return {h: data[:, k] for k, h in enumerate(head)}
@@ -168,7 +168,8 @@ def main():
         # run cut short, as the sand's 0.125 m one, leaves the deeper ones to the next)
         diameter = tomllib.loads(SCENES[kind].read_text())["bodies"][0]["shape"]["diameter_m"]
         for target in ([0.4] if kind == "sand" else [0.4, 0.8]) + ([0.67] if kind == "sand" else []):
-            reach = [(dd, d) for dd, d in runs if np.max(series[dd]["penetration_over_diameter"]) >= target - 0.01]
+            reach = [(dd, d) for dd, d in runs if np.max(series[dd]["penetration_over_diameter"]) >= target - 0.01
+                     and (d / "water.pvd").exists()]
             if not reach:
                 continue
             dd, d = min(reach, key=lambda r: float(r[0]))

@@ -181,7 +181,7 @@
       <Real unit="s"/>
     </ScalarVariable>
     <!-- 31 -->
-    <ScalarVariable name="particle_count" valueReference="39" description="Number of soil and water particles" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="particle_count" valueReference="39" description="Number of soil and water particles in the domain (particles passing an open edge leave it and are removed; the log says how many)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
   </ModelVariables>

@@ -123,6 +123,13 @@ impl CellIndex {
         Ok(())
     }
 
+    /// An index that keeps the particles `keep` (ascending), dropping the
+    /// others, for [`CellIndex::permute`] (cell starts are not set: a sort
+    /// must follow).
+    pub fn selection(keep: Vec<u32>) -> Self {
+        Self { perm: keep, identity: false, ..Default::default() }
+    }
+
     /// True when the last sort left every particle in place.
     pub fn is_identity(&self) -> bool {
         self.identity
@@ -133,7 +140,7 @@ impl CellIndex {
         if self.identity {
             return;
         }
-        debug_assert_eq!(v.len(), self.perm.len());
+        debug_assert!(self.perm.iter().all(|&p| (p as usize) < v.len()));
         scratch.clear();
         scratch.reserve(v.len());
         let src = &v[..];

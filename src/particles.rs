@@ -93,6 +93,23 @@ pub struct Soil {
     pub drag_total: Vec<f64>,
 }
 
+/// The index keeping every particle of `n` except `leaving` (ascending).
+fn keep_all_but(n: usize, leaving: &[usize]) -> crate::grid::CellIndex {
+    let mut out = leaving.iter().peekable();
+    let keep = (0..n)
+        .filter(|i| {
+            if out.peek() == Some(&i) {
+                out.next();
+                false
+            } else {
+                true
+            }
+        })
+        .map(|i| i as u32)
+        .collect();
+    crate::grid::CellIndex::selection(keep)
+}
+
 macro_rules! permute_fields {
     ($set:expr, $idx:expr, $scratch:expr, $uscratch:expr; $($f:ident),*) => {{
         $idx.permute(&mut $set.id, $uscratch);
@@ -106,6 +123,12 @@ impl Water {
     }
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
+    }
+    /// Drops the particles `leaving` (ascending indices); returns their mass [kg].
+    pub fn remove(&mut self, leaving: &[usize]) -> f64 {
+        let mass = leaving.iter().map(|&i| self.mass[i]).sum();
+        self.reorder(&keep_all_but(self.len(), leaving), &mut Vec::new(), &mut Vec::new());
+        mass
     }
     /// Reorders the state arrays into cell order (derived arrays are resized only).
     pub fn reorder(&mut self, idx: &crate::grid::CellIndex, s: &mut Vec<f64>, u: &mut Vec<u32>) {
@@ -161,6 +184,12 @@ impl Soil {
     }
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
+    }
+    /// Drops the particles `leaving` (ascending indices); returns their mass [kg].
+    pub fn remove(&mut self, leaving: &[usize]) -> f64 {
+        let mass = leaving.iter().map(|&i| self.mass[i]).sum();
+        self.reorder(&keep_all_but(self.len(), leaving), &mut Vec::new(), &mut Vec::new());
+        mass
     }
     pub fn reorder(&mut self, idx: &crate::grid::CellIndex, s: &mut Vec<f64>, u: &mut Vec<u32>) {
         permute_fields!(self, idx, s, u; x, z, vx, vz, mass, porosity, sxx, szz, sxz, shh, youngs, cohesion,

@@ -59,6 +59,9 @@ pub struct SimState {
     pub dt_cfl_s: f64,
     /// Particles reflected back after crossing a wall.
     pub wall_crossings: u64,
+    /// Particles that left through an open edge (removed): count and mass
+    /// [kg] per phase (water, soil).
+    pub left_domain: [(u64, f64); 2],
     /// Neighbour lists and ghost layout of the last rebuild (part of the state
     /// so a restored run sums in the same order and continues bit-identically).
     pub nbr: NeighbourState,
@@ -147,6 +150,8 @@ struct Work {
     f64s: Vec<f64>,
     f64s2: Vec<f64>,
     u32s: Vec<u32>,
+    /// Particles leaving through an open edge in this step's drift.
+    leaving: Vec<usize>,
     wscratch: Vec<WaterPoint>,
     sscratch: Vec<SoilPoint>,
     dv: [Vec<f64>; 4],
@@ -327,6 +332,7 @@ impl Simulation {
             dt_prev_s: 0.0,
             dt_cfl_s: 0.0,
             wall_crossings: 0,
+            left_domain: [(0, 0.0); 2],
             nbr: NeighbourState::default(),
         };
         let mudline_m = state
@@ -443,9 +449,15 @@ impl Simulation {
     /// Restores a state saved from this simulation (same scene); the run then
     /// continues bit-identically.
     pub fn restore_state(&mut self, state: &SimState) -> Result<(), StepError> {
-        let same = state.water.as_ref().map(|w| w.len()) == self.state.water.as_ref().map(|w| w.len())
-            && state.soil.as_ref().map(|s| s.len()) == self.state.soil.as_ref().map(|s| s.len())
-            && state.bodies.len() == self.state.bodies.len();
+        // the same scene: the same particles, counting those that left the domain
+        let all = |st: &SimState| {
+            (
+                st.water.as_ref().map(|w| w.len() as u64 + st.left_domain[0].0),
+                st.soil.as_ref().map(|s| s.len() as u64 + st.left_domain[1].0),
+                st.bodies.len(),
+            )
+        };
+        let same = all(state) == all(&self.state);
         if !same {
             return Err(StepError { message: "state belongs to a different scene (particle or body counts differ)".into() });
         }
@@ -1207,6 +1219,10 @@ impl Simulation {
         let t0 = Instant::now();
         let (time, step) = (self.state.time_s, self.state.step);
         let mut vmax: f64 = 0.0;
+        // a particle through an open edge, within the kernel's reach, leaves
+        let margin = self.cfg.kernel.support();
+        let leaving = &mut self.work.leaving;
+        let mut removed = false;
         if let Some(w) = &mut self.state.water {
             let v = (&mut w.x, &mut w.z, &w.vx, &w.vz).into_par_iter().with_min_len(2048).map(|(x, z, vx, vz)| {
                 *x += dt * vx;
@@ -1214,9 +1230,15 @@ impl Simulation {
                 vx * vx + vz * vz
             });
             vmax = vmax.max(v.reduce(|| 0.0, f64::max).sqrt());
-            match self.cfg.walls.reflect_crossings(&mut w.x, &mut w.z, &mut w.vx, &mut w.vz) {
+            match self.cfg.walls.reflect_crossings(&mut w.x, &mut w.z, &mut w.vx, &mut w.vz, margin, leaving) {
                 Ok(n) => self.state.wall_crossings += n,
                 Err(i) => return Err(left_domain("water", w.id[i], w.x[i], w.z[i], time, step)),
+            }
+            if !leaving.is_empty() {
+                let m = w.remove(leaving);
+                let gone = &mut self.state.left_domain[0];
+                *gone = (gone.0 + leaving.len() as u64, gone.1 + m);
+                removed = true;
             }
         }
         if let Some(s) = &mut self.state.soil {
@@ -1226,15 +1248,25 @@ impl Simulation {
                 vx * vx + vz * vz
             });
             vmax = vmax.max(v.reduce(|| 0.0, f64::max).sqrt());
-            match self.cfg.walls.reflect_crossings(&mut s.x, &mut s.z, &mut s.vx, &mut s.vz) {
+            match self.cfg.walls.reflect_crossings(&mut s.x, &mut s.z, &mut s.vx, &mut s.vz, margin, leaving) {
                 Ok(n) => self.state.wall_crossings += n,
                 Err(i) => return Err(left_domain("soil", s.id[i], s.x[i], s.z[i], time, step)),
+            }
+            if !leaving.is_empty() {
+                let m = s.remove(leaving);
+                let gone = &mut self.state.left_domain[1];
+                *gone = (gone.0 + leaving.len() as u64, gone.1 + m);
+                removed = true;
             }
         }
         // Pairs approach at most 2 vmax dt; a moving wall's ghosts move twice
         // as fast as the wall relative to their sources.
         let vbody = self.state.bodies.iter().map(|b| b.velocity_m_s[0].hypot(b.velocity_m_s[1])).fold(0.0, f64::max);
         self.state.nbr.drift_m += dt * (vmax + if self.cfg.walls.polygons.is_empty() { 0.0 } else { 2.0 * vbody });
+        if removed {
+            // the lists index the removed particles: rebuild them
+            self.state.nbr.drift_m = f64::INFINITY;
+        }
         self.timers.integrate_s += t0.elapsed().as_secs_f64();
         Ok(())
     }

@@ -7,21 +7,8 @@ mod fmu_support;
 
 use fmu_support::{vr, Fmu};
 use mudline::fmi::machine::{Call, Status};
-use std::ffi::CStr;
 
 const SPACING: f64 = 1.0;
-
-fn get_string(f: &mut Fmu, name: &str) -> String {
-    let v = vr(name);
-    let mut out = [std::ptr::null()];
-    assert_eq!(f.call(Call::GetString, |i| i.get_string(&[v], &mut out)), Status::Ok, "{:#?}", f.log);
-    unsafe { CStr::from_ptr(out[0]) }.to_str().unwrap().to_string()
-}
-
-fn set_string(f: &mut Fmu, name: &str, x: &str) -> Status {
-    let v = vr(name);
-    f.call(Call::SetString, |i| i.set_string(&[v], &[Some(x)]))
-}
 
 fn particle_count(f: &mut Fmu) -> i32 {
     let v = vr("particle_count");
@@ -40,8 +27,8 @@ fn in_init(mut f: Fmu) -> Fmu {
 
 #[test]
 fn the_start_value_is_the_scenes_model() {
-    assert_eq!(get_string(&mut in_init(Fmu::new("drainage_start_sand")), "drainage"), "drained");
-    assert_eq!(get_string(&mut in_init(Fmu::of_scene("drainage_start_clay", "clay", "spudcan_clay.toml")), "drainage"), "undrained");
+    assert_eq!(in_init(Fmu::new("drainage_start_sand")).string("drainage"), "drained");
+    assert_eq!(in_init(Fmu::of_scene("drainage_start_clay", "clay", "spudcan_clay.toml")).string("drainage"), "undrained");
 }
 
 /// The sand FMU run coupled fills the pores with water particles; run with
@@ -53,14 +40,14 @@ fn a_master_chooses_the_model() {
     let n_drained = particle_count(&mut as_shipped);
 
     let mut written = Fmu::new("drainage_written");
-    assert_eq!(set_string(&mut written, "drainage", "drained"), Status::Ok);
+    assert_eq!(written.set_string("drainage", "drained"), Status::Ok);
     assert_eq!(written.init(SPACING), Status::Ok, "{:#?}", written.log);
     assert_eq!(particle_count(&mut written), n_drained);
 
     let mut coupled = Fmu::new("drainage_coupled");
-    assert_eq!(set_string(&mut coupled, "drainage", "coupled"), Status::Ok);
+    assert_eq!(coupled.set_string("drainage", "coupled"), Status::Ok);
     assert_eq!(coupled.init(SPACING), Status::Ok, "{:#?}", coupled.log);
-    assert_eq!(get_string(&mut coupled, "drainage"), "coupled");
+    assert_eq!(coupled.string("drainage"), "coupled");
     let n_coupled = particle_count(&mut coupled);
     assert!(n_coupled > n_drained, "coupled {n_coupled} particles, drained {n_drained}");
     assert_eq!(coupled.set_real("velocity", 0.2), Status::Ok);
@@ -69,7 +56,7 @@ fn a_master_chooses_the_model() {
 
     // the clay FMU drained: no excess pore pressure anywhere
     let mut drained_clay = Fmu::of_scene("drainage_clay_drained", "clay", "spudcan_clay.toml");
-    assert_eq!(set_string(&mut drained_clay, "drainage", "drained"), Status::Ok);
+    assert_eq!(drained_clay.set_string("drainage", "drained"), Status::Ok);
     assert_eq!(drained_clay.init(SPACING), Status::Ok, "{:#?}", drained_clay.log);
     assert_eq!(drained_clay.set_real("velocity", 0.5), Status::Ok);
     assert_eq!(drained_clay.step(0.0, 0.5), Status::Ok, "{:#?}", drained_clay.log);
@@ -80,21 +67,21 @@ fn a_master_chooses_the_model() {
 #[test]
 fn a_bad_model_is_refused_naming_the_allowed_ones() {
     let mut f = Fmu::new("drainage_bad");
-    assert_eq!(set_string(&mut f, "drainage", "wet"), Status::Error);
+    assert_eq!(f.set_string("drainage", "wet"), Status::Error);
     assert!(f.logged("`drainage` = \"wet\": must be one of coupled, drained, undrained"), "{:#?}", f.log);
 }
 
 #[test]
 fn the_model_travels_with_a_state() {
     let mut f = Fmu::new("drainage_state");
-    assert_eq!(set_string(&mut f, "drainage", "undrained"), Status::Ok);
+    assert_eq!(f.set_string("drainage", "undrained"), Status::Ok);
     assert_eq!(f.init(SPACING), Status::Ok, "{:#?}", f.log);
     let st = f.inst.get_fmu_state();
     let bytes = f.inst.serialize_fmu_state(&st).expect("serialized");
     let mut g = Fmu::new("drainage_state_copy");
     assert_eq!(g.init(SPACING), Status::Ok, "{:#?}", g.log);
-    assert_eq!(get_string(&mut g, "drainage"), "drained");
+    assert_eq!(g.string("drainage"), "drained");
     let st = g.inst.deserialize_fmu_state(&bytes).expect("the state reads back");
     assert_eq!(g.call(Call::SetFmuState, |i| i.set_fmu_state(&st)), Status::Ok, "{:#?}", g.log);
-    assert_eq!(get_string(&mut g, "drainage"), "undrained");
+    assert_eq!(g.string("drainage"), "undrained");
 }

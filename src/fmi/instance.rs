@@ -441,9 +441,26 @@ impl Instance {
         }
         run.sim.set_body_motion(run.body, run.control.motion(velocity, load));
         let steps0 = run.sim.steps();
+        let left0 = run.sim.state.left_domain;
         let t0 = Instant::now();
         let result = run.sim.advance_to(target - start);
         let steps = run.sim.steps() - steps0;
+        let left = run.sim.state.left_domain;
+        let gone: Vec<String> = [("water", 0), ("soil", 1)]
+            .iter()
+            .filter(|(_, k)| left[*k].0 > left0[*k].0)
+            .map(|(phase, k)| format!("{} {phase} particles ({:.3e} kg)", left[*k].0 - left0[*k].0, left[*k].1 - left0[*k].1))
+            .collect();
+        if !gone.is_empty() {
+            let now = run.sim.particle_count();
+            self.event(format!(
+                "step to t = {target} s: {} left the domain through an open edge and were removed; {now} particles remain",
+                gone.join(" and ")
+            ));
+        }
+        let Some(run) = self.run.as_mut() else {
+            return self.error("fmi2DoStep: no simulation (internal state lost)".into());
+        };
         if let Err(e) = result {
             return self.error(format!(
                 "fmi2DoStep from t = {t} s to {target} s: the solver failed after {steps} completed solver steps: {e}"
@@ -787,7 +804,10 @@ impl Instance {
         let key = (st.scene_name.clone(), st.overrides.clone());
         let mut fresh = None;
         if let Some(rs) = &st.run {
-            let reuse = base.is_none() && self.run.as_ref().is_some_and(|r| r.built_from == key);
+            // (a run that lost particles through an open edge no longer holds
+            // every particle a state may have: build anew)
+            let reuse = base.is_none()
+                && self.run.as_ref().is_some_and(|r| r.built_from == key && r.sim.state.left_domain.iter().all(|l| l.0 == 0));
             if !reuse {
                 let b = base.as_ref().or(self.base.as_ref().ok()).expect("a scene is loaded");
                 match build_run(b, key.clone(), st.velocity, st.load) {

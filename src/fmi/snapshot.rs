@@ -115,12 +115,25 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
         }
     };
 
+    // `r` holds every particle of the scene (a run that lost particles through
+    // an open edge is not reused, see Instance::set_fmu_state); the state holds
+    // those that have not left
     let (nw, ns) = (r.water.as_ref().map(Water::len), r.soil.as_ref().map(Soil::len));
-    if st.water.as_ref().map(Water::len) != nw || st.soil.as_ref().map(Soil::len) != ns {
+    for (k, (_, m)) in st.left_domain.iter().enumerate() {
+        if !(m.is_finite() && *m >= 0.0) {
+            return Err(format!("left_domain[{k}]: mass {m} kg must be finite and ≥ 0"));
+        }
+    }
+    let kept = |n: Option<usize>, gone: u64| n.map(|n| n as u64 + gone);
+    if kept(st.water.as_ref().map(Water::len), st.left_domain[0].0) != nw.map(|n| n as u64)
+        || kept(st.soil.as_ref().map(Soil::len), st.left_domain[1].0) != ns.map(|n| n as u64)
+    {
         return Err(format!(
-            "the state has {} water and {} soil particles; this instance's scene has {} and {}",
+            "the state has {} water and {} soil particles ({} and {} left the domain); this instance's scene has {} and {}",
             count(st.water.as_ref().map(Water::len)),
             count(st.soil.as_ref().map(Soil::len)),
+            st.left_domain[0].0,
+            st.left_domain[1].0,
             count(nw),
             count(ns)
         ));
@@ -179,7 +192,7 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
         fin("water.kgc", kgc.as_flattened())?;
         fin("water.coupling_g", coupling_g.as_flattened())?;
         fin("water.ghost_force", ghost_force.as_flattened())?;
-        permutation("water", id)?;
+        distinct_ids("water", id, rw.len())?;
         let by_id = index_by_id(&rw.id);
         let rho0 = sim.cfg.water.map(|p| p.tait.rho0).unwrap_or(1.0);
         for a in 0..n {
@@ -277,7 +290,7 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
         same_len("soil", "id", id.len(), n)?;
         same_len("soil", "kgc", kgc.len(), n)?;
         fin("soil.kgc", kgc.as_flattened())?;
-        permutation("soil", id)?;
+        distinct_ids("soil", id, rs.len())?;
         let by_id = index_by_id(&rs.id);
         for i in 0..n {
             let k = by_id[id[i] as usize];
@@ -368,13 +381,14 @@ fn close(a: f64, b: f64) -> bool {
     a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
-fn permutation(phase: &str, id: &[u32]) -> Result<(), String> {
-    let mut seen = vec![false; id.len()];
+/// Ids distinct and below the scene's particle count `n`.
+fn distinct_ids(phase: &str, id: &[u32], n: usize) -> Result<(), String> {
+    let mut seen = vec![false; n];
     for (k, &i) in id.iter().enumerate() {
         match seen.get_mut(i as usize) {
             Some(s) if !*s => *s = true,
             Some(_) => return Err(format!("{phase}.id[{k}] = {i} appears twice")),
-            None => return Err(format!("{phase}.id[{k}] = {i}: the phase has only {} particles", id.len())),
+            None => return Err(format!("{phase}.id[{k}] = {i}: the phase has only {n} particles")),
         }
     }
     Ok(())

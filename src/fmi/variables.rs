@@ -304,7 +304,7 @@ pub const VARIABLES: &[Variable] = &[
     var!(StableTimeStep, "stable_time_step", 38, Real, Output, Continuous, Some("s"), None, None, None,
         "CFL-stable solver time step of the last evaluation (0 before the first step)"),
     var!(ParticleCount, "particle_count", 39, Integer, Output, Discrete, None, None, None, None,
-        "Number of soil and water particles"),
+        "Number of soil and water particles in the domain (particles passing an open edge leave it and are removed; the log says how many)"),
 ];
 
 /// The row of a value reference, if any.

@@ -575,11 +575,24 @@ impl Walls {
     }
 
     /// Reflects particles that crossed a domain wall back into the domain
-    /// (position mirrored, normal velocity reversed) and returns how many did. A
-    /// particle beyond an open edge is returned as Err(index).
-    pub fn reflect_crossings(&self, x: &mut [f64], z: &mut [f64], vx: &mut [f64], vz: &mut [f64]) -> Result<u64, usize> {
+    /// (position mirrored, normal velocity reversed) and returns how many did.
+    /// Particles that passed an open edge by less than `margin_m` are listed in
+    /// `leaving`; one farther beyond, or not finite, is returned as Err(index).
+    pub fn reflect_crossings(&self, x: &mut [f64], z: &mut [f64], vx: &mut [f64], vz: &mut [f64], margin_m: f64, leaving: &mut Vec<usize>) -> Result<u64, usize> {
         let mut count = 0;
+        leaving.clear();
         for i in 0..x.len() {
+            // through an open edge, by less than `margin_m`: the particle leaves
+            // the domain (farther, or not finite: the run is unstable)
+            let (xi, zi) = (x[i], z[i]);
+            let open_out = (xi < self.x_min && self.left == WallKind::Open && xi > self.x_min - margin_m)
+                || (xi > self.x_max && self.right == WallKind::Open && xi < self.x_max + margin_m)
+                || (zi < self.z_min && self.bottom == WallKind::Open && zi > self.z_min - margin_m)
+                || (zi > self.z_max && self.top == WallKind::Open && zi < self.z_max + margin_m);
+            if open_out {
+                leaving.push(i);
+                continue;
+            }
             if x[i] < self.x_min {
                 if self.left == WallKind::Open {
                     return Err(i);

@@ -94,6 +94,19 @@ impl Fmu {
         self.call(Call::ExitInitializationMode, |i| i.exit_initialization_mode())
     }
 
+    pub fn set_string(&mut self, name: &str, x: &str) -> Status {
+        let v = vr(name);
+        self.call(Call::SetString, |i| i.set_string(&[v], &[Some(x)]))
+    }
+
+    pub fn string(&mut self, name: &str) -> String {
+        let v = vr(name);
+        let mut out = [std::ptr::null()];
+        assert_eq!(self.call(Call::GetString, |i| i.get_string(&[v], &mut out)), Status::Ok, "{:#?}", self.log);
+        // SAFETY: a successful fmi2GetString hands out valid C strings until the next call.
+        unsafe { std::ffi::CStr::from_ptr(out[0]) }.to_str().unwrap().to_string()
+    }
+
     pub fn step(&mut self, t: f64, h: f64) -> Status {
         self.call(Call::DoStep, |i| i.do_step(t, h))
     }

@@ -1,0 +1,84 @@
+//! Particles that pass an open edge leave the domain: they are removed and
+//! counted (count and mass per phase), the run goes on, and an FMU state
+//! taken after they left restores exactly (issue 22, item 9).
+//!
+//! The case: the sand scene's coupled mixture at Δd 1.0 m, the spudcan pulled
+//! up from the mudline at 0.2 m/s for 25 s; the water it lifts reaches the open
+//! top (z 12 m) from about 19 s.
+
+mod common;
+mod fmu_support;
+
+use fmu_support::Fmu;
+use mudline::fmi::machine::{Call, Status};
+use mudline::scene::{Drainage, MotionSection};
+use mudline::Simulation;
+
+fn pulled_up() -> mudline::Scene {
+    let mut scene = common::scene("spudcan_sand.toml");
+    scene.set_drainage(Drainage::Coupled).unwrap();
+    scene.simulation.spacing_m = 1.0;
+    scene.output.snapshot_interval_s = 0.0;
+    scene.bodies[0].motion = MotionSection::Velocity { table: vec![[0.0, 0.0, 0.2]] };
+    scene
+}
+
+fn water_mass(sim: &Simulation) -> f64 {
+    sim.state.water.as_ref().map_or(0.0, |w| w.mass.iter().sum())
+}
+
+#[test]
+fn water_leaving_the_open_top_is_removed_and_counted() {
+    let mut sim = Simulation::new(pulled_up()).unwrap();
+    let (n0, m0) = (sim.state.water.as_ref().unwrap().len(), water_mass(&sim));
+    sim.advance_to(25.0).unwrap_or_else(|e| panic!("the pull-out stopped: {e}"));
+    let w = sim.state.water.as_ref().unwrap();
+    let (gone, gone_mass) = sim.state.left_domain[0];
+    eprintln!("{gone} of {n0} water particles left through the open top ({gone_mass:.1} kg)");
+    assert!(gone > 0, "no water reached the open top");
+    assert_eq!(w.len() as u64 + gone, n0 as u64);
+    assert!((water_mass(&sim) + gone_mass - m0).abs() <= 1e-12 * m0, "water mass {} + {gone_mass} kg against {m0} kg", water_mass(&sim));
+    assert_eq!(sim.state.left_domain[1].0, 0, "no soil left");
+    assert!(w.z.iter().all(|&z| z <= sim.scene.domain.z_max_m));
+    for q in [mudline::scene::SpudcanQuantity::PorePressureBase, mudline::scene::SpudcanQuantity::ResistanceForce] {
+        assert!(mudline::probes::spudcan(&sim, 0, q).is_finite(), "{q:?}");
+    }
+}
+
+fn particle_count(f: &mut Fmu) -> i32 {
+    let v = fmu_support::vr("particle_count");
+    let mut out = [0];
+    assert_eq!(f.call(Call::GetInteger, |i| i.get_integer(&[v], &mut out)), Status::Ok, "{:#?}", f.log);
+    out[0]
+}
+
+/// Through the FMU: a state taken after particles left, restored later into
+/// the same instance, continues with the same outputs bit for bit.
+#[test]
+fn a_state_after_particles_left_restores_exactly() {
+    let mut f = Fmu::new("open_edges");
+    assert_eq!(f.set_string("drainage", "coupled"), Status::Ok);
+    assert_eq!(f.set_real("velocity", -0.2), Status::Ok);
+    assert_eq!(f.init(1.0), Status::Ok, "{:#?}", f.log);
+    let n0 = particle_count(&mut f);
+    let mut t = 0.0;
+    while t < 25.0 - 1e-9 {
+        assert_eq!(f.step(t, 1.0), Status::Ok, "{:#?}", f.log);
+        t += 1.0;
+    }
+    let n = particle_count(&mut f);
+    assert!(n < n0, "no particle left by t = 25 s ({n} of {n0})");
+    let st = f.inst.get_fmu_state();
+    let then = f.outputs();
+    for k in 0..2 {
+        assert_eq!(f.step(25.0 + k as f64, 1.0), Status::Ok, "{:#?}", f.log);
+    }
+    let later = f.outputs();
+    assert_eq!(f.call(Call::SetFmuState, |i| i.set_fmu_state(&st)), Status::Ok, "{:#?}", f.log);
+    assert_eq!(particle_count(&mut f), n);
+    assert_eq!(f.outputs(), then);
+    for k in 0..2 {
+        assert_eq!(f.step(25.0 + k as f64, 1.0), Status::Ok, "{:#?}", f.log);
+    }
+    assert_eq!(f.outputs(), later);
+}

@@ -27,21 +27,23 @@ MUDLINE = ROOT / "target" / "release" / "mudline"
 
 
 def variant(src, drainage, k=None):
+    """The scene's text with k changed, and the drainage model (applied by `--drainage`)."""
     text = src.read_text()
-    text = re.sub(r'(?m)^drainage = "\w+"', f'drainage = "{drainage}"', text)
     if k is not None:
         text = re.sub(r"(?m)^permeability_m_s = \S+", f"permeability_m_s = {k:g}", text)
-    return text
+    return text, drainage
 
 
-def run(name, text, spacing, out_root):
+def run(name, model, spacing, out_root, end_s=None):
+    text, drainage = model
     scene = out_root / f"{name}.toml"
     scene.write_text(text)
     out = out_root / name
     t0 = time.time()
-    cmd = [str(MUDLINE), "run", str(scene), "--out", str(out), "--spacing", str(spacing), "--no-snapshots"]
-    if 'drainage = "coupled"' in text:
-        cmd += ["--drainage", "coupled"]  # fills the pores with water particles
+    # --drainage coupled also fills the pores with water particles
+    cmd = [str(MUDLINE), "run", str(scene), "--out", str(out), "--spacing", str(spacing), "--no-snapshots", "--drainage", drainage]
+    if end_s is not None:
+        cmd += ["--end-time", str(end_s)]
     p = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.time() - t0
     if p.returncode != 0:
@@ -96,7 +98,8 @@ def main():
         "",
     ]
 
-    drained = run("sand_drained", variant(sand_src, "drained"), args.spacing, tmp)
+    sand_end = 12.0  # d/D 0.32 at 0.2 m/s [s]
+    drained = run("sand_drained", variant(sand_src, "drained"), args.spacing, tmp, sand_end)
     dds = [0.1, 0.2, 0.3]
     lines += ["## Sand: coupled over k against drained", "",
               "| model | k [m/s] | V | " + " | ".join(f"R at d/D {d} [kPa]" for d in dds) + " | particles | wall [s] |",
@@ -104,7 +107,7 @@ def main():
     ref = [mean_at(drained, "resistance", d) for d in dds]
     lines.append("| drained | – | – | " + " | ".join(f"{r / 1e3:.0f}" for r in ref) + f" | {drained['particles']} | {drained['wall_s']:.0f} |")
     for k in [float(x) for x in args.sand_k.split(",")]:
-        r = run(f"sand_coupled_k{k:g}", variant(sand_src, "coupled", k), args.spacing, tmp)
+        r = run(f"sand_coupled_k{k:g}", variant(sand_src, "coupled", k), args.spacing, tmp, sand_end)
         vals = [mean_at(r, "resistance", d) for d in dds]
         cells = " | ".join(f"{v / 1e3:.0f} ({100 * (v / a - 1):+.0f} %)" for v, a in zip(vals, ref))
         lines.append(f"| coupled | {k:g} | {consolidation_number(sand, k):.2g} | {cells} | {r['particles']} | {r['wall_s']:.0f} |")

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="SpudcanClay"
-  guid="{73951ab5-3a86-5021-9a47-c643b72b8e65}"
+  guid="{49b9de66-2ba3-5100-b3b2-6f964f409a13}"
   description="Spudcan penetration into saturated soil (two-phase SPH, mudline), scene: Spudcan in kaolin clay (Case 2). Velocity or load in, penetration resistance and pore pressure out"
   author="mudline developers"
   version="0.1.0"
@@ -184,6 +184,10 @@
     <ScalarVariable name="particle_count" valueReference="39" description="Number of soil and water particles in the domain (particles passing an open edge leave it and are removed; the log says how many)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
+    <!-- 32 -->
+    <ScalarVariable name="particles_left_domain" valueReference="43" description="Number of soil and water particles that have left the domain through an open edge since the start" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -200,6 +204,7 @@
       <Unknown index="29" dependencies=""/>
       <Unknown index="30" dependencies=""/>
       <Unknown index="31" dependencies=""/>
+      <Unknown index="32" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="16"/>
@@ -216,6 +221,7 @@
       <Unknown index="29"/>
       <Unknown index="30"/>
       <Unknown index="31"/>
+      <Unknown index="32"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

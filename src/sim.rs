@@ -875,6 +875,7 @@ impl Simulation {
         for b in &mut self.state.bodies {
             b.drift(dt);
         }
+        self.check_bodies_in_domain(self.state.time_s + dt)?;
         self.state.time_s += dt;
         self.state.dt_prev_s = dt;
         self.state.step += 1;
@@ -1268,6 +1269,34 @@ impl Simulation {
             self.state.nbr.drift_m = f64::INFINITY;
         }
         self.timers.integrate_s += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// A moving body wholly outside the domain meets no soil or water again:
+    /// the run stops and says where the body went.
+    fn check_bodies_in_domain(&self, time_s: f64) -> Result<(), StepError> {
+        let d = &self.scene.domain;
+        for b in self.state.bodies.iter().filter(|b| !matches!(b.motion, Motion::Fixed)) {
+            let [x0, z0, x1, z1] = b.current_shape().bbox;
+            let side = if z0 > d.z_max_m {
+                Some(format!("through the top: its lowest point is at z = {z0:.3} m, above z_max = {} m", d.z_max_m))
+            } else if z1 < d.z_min_m {
+                Some(format!("through the bottom: its highest point is at z = {z1:.3} m, below z_min = {} m", d.z_min_m))
+            } else if x0 > d.x_max_m || x1 < d.x_min_m {
+                Some(format!("sideways: it spans x = {x0:.3} to {x1:.3} m, outside {} to {} m", d.x_min_m, d.x_max_m))
+            } else {
+                None
+            };
+            if let Some(side) = side {
+                return Err(StepError {
+                    message: format!(
+                        "body `{}` left the domain {side} at t = {:.6} s: it meets no soil or water any more; end the run \
+                         earlier, stop the body's motion, or enlarge the domain",
+                        b.name, time_s
+                    ),
+                });
+            }
+        }
         Ok(())
     }
 

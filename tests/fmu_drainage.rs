@@ -5,17 +5,10 @@
 
 mod fmu_support;
 
-use fmu_support::{vr, Fmu};
+use fmu_support::Fmu;
 use mudline::fmi::machine::{Call, Status};
 
 const SPACING: f64 = 1.0;
-
-fn particle_count(f: &mut Fmu) -> i32 {
-    let v = vr("particle_count");
-    let mut out = [0];
-    assert_eq!(f.call(Call::GetInteger, |i| i.get_integer(&[v], &mut out)), Status::Ok, "{:#?}", f.log);
-    out[0]
-}
 
 /// In initialisation mode (the first state fmi2GetString is allowed in).
 fn in_init(mut f: Fmu) -> Fmu {
@@ -37,18 +30,18 @@ fn the_start_value_is_the_scenes_model() {
 fn a_master_chooses_the_model() {
     let mut as_shipped = Fmu::new("drainage_shipped");
     assert_eq!(as_shipped.init(SPACING), Status::Ok, "{:#?}", as_shipped.log);
-    let n_drained = particle_count(&mut as_shipped);
+    let n_drained = as_shipped.integer("particle_count");
 
     let mut written = Fmu::new("drainage_written");
     assert_eq!(written.set_string("drainage", "drained"), Status::Ok);
     assert_eq!(written.init(SPACING), Status::Ok, "{:#?}", written.log);
-    assert_eq!(particle_count(&mut written), n_drained);
+    assert_eq!(written.integer("particle_count"), n_drained);
 
     let mut coupled = Fmu::new("drainage_coupled");
     assert_eq!(coupled.set_string("drainage", "coupled"), Status::Ok);
     assert_eq!(coupled.init(SPACING), Status::Ok, "{:#?}", coupled.log);
     assert_eq!(coupled.string("drainage"), "coupled");
-    let n_coupled = particle_count(&mut coupled);
+    let n_coupled = coupled.integer("particle_count");
     assert!(n_coupled > n_drained, "coupled {n_coupled} particles, drained {n_drained}");
     assert_eq!(coupled.set_real("velocity", 0.2), Status::Ok);
     assert_eq!(coupled.step(0.0, 0.5), Status::Ok, "{:#?}", coupled.log);

@@ -76,7 +76,7 @@ impl Fmu {
     }
 
     fn outputs(&mut self) -> Vec<f64> {
-        let vrs: Vec<u32> = outputs().filter(|v| v.name != "particle_count").map(|v| v.vr).collect();
+        let vrs: Vec<u32> = outputs().filter(|v| v.ty == mudline::fmi::variables::Type::Real).map(|v| v.vr).collect();
         let mut out = vec![f64::NAN; vrs.len()];
         assert_eq!(self.call(Call::GetReal, |i| i.get_real(&vrs, &mut out)), Status::Ok, "{:?}", self.log);
         out

@@ -75,7 +75,7 @@ fn the_average_is_the_impulse_over_the_step_and_now_is_the_last_force() {
     assert_eq!(tb, t + h);
     // the same trajectory: every output as after the one long step, bit for bit
     let replayed = f.outputs();
-    let names: Vec<&str> = mudline::fmi::variables::outputs().filter(|v| v.name != "particle_count").map(|v| v.name).collect();
+    let names: Vec<&str> = mudline::fmi::variables::outputs().filter(|v| v.ty == mudline::fmi::variables::Type::Real).map(|v| v.name).collect();
     for ((n, a), b) in names.iter().zip(&end).zip(&replayed) {
         if !n.starts_with("resistance") {
             assert_eq!(a.to_bits(), b.to_bits(), "{n}: {a} after the long step, {b} after the replay");

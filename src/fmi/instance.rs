@@ -982,6 +982,7 @@ fn compute_outputs(sim: &Simulation, body: usize) -> Vec<f64> {
             Id::SpudcanVelocity => probes::spudcan(sim, body, Q::Velocity),
             Id::StableTimeStep => sim.stable_time_step_s(),
             Id::ParticleCount => sim.particle_count() as f64,
+            Id::ParticlesLeftDomain => sim.state.left_domain.iter().map(|l| l.0).sum::<u64>() as f64,
             _ => unreachable!("outputs only"),
         })
         .collect()

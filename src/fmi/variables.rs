@@ -107,6 +107,7 @@ pub enum Id {
     SpudcanVelocity,
     StableTimeStep,
     ParticleCount,
+    ParticlesLeftDomain,
 }
 
 /// One row of the table.
@@ -305,6 +306,8 @@ pub const VARIABLES: &[Variable] = &[
         "CFL-stable solver time step of the last evaluation (0 before the first step)"),
     var!(ParticleCount, "particle_count", 39, Integer, Output, Discrete, None, None, None, None,
         "Number of soil and water particles in the domain (particles passing an open edge leave it and are removed; the log says how many)"),
+    var!(ParticlesLeftDomain, "particles_left_domain", 43, Integer, Output, Discrete, None, None, None, None,
+        "Number of soil and water particles that have left the domain through an open edge since the start"),
 ];
 
 /// The row of a value reference, if any.

@@ -80,7 +80,7 @@ impl Fmu {
 
     /// Every Real output, in table order.
     pub fn outputs(&mut self) -> Vec<f64> {
-        let vrs: Vec<u32> = outputs().filter(|v| v.name != "particle_count").map(|v| v.vr).collect();
+        let vrs: Vec<u32> = outputs().filter(|v| v.ty == mudline::fmi::variables::Type::Real).map(|v| v.vr).collect();
         let mut out = vec![f64::NAN; vrs.len()];
         assert_eq!(self.call(Call::GetReal, |i| i.get_real(&vrs, &mut out)), Status::Ok, "{:#?}", self.log);
         out
@@ -92,6 +92,13 @@ impl Fmu {
         assert_eq!(self.set_real("spacing", spacing), Status::Ok);
         assert_eq!(self.call(Call::EnterInitializationMode, |i| i.enter_initialization_mode()), Status::Ok);
         self.call(Call::ExitInitializationMode, |i| i.exit_initialization_mode())
+    }
+
+    pub fn integer(&mut self, name: &str) -> i32 {
+        let v = vr(name);
+        let mut out = [0];
+        assert_eq!(self.call(Call::GetInteger, |i| i.get_integer(&[v], &mut out)), Status::Ok, "{:#?}", self.log);
+        out[0]
     }
 
     pub fn set_string(&mut self, name: &str, x: &str) -> Status {

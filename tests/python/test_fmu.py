@@ -35,6 +35,7 @@ OUTPUTS = [
     "spudcan_velocity",
     "stable_time_step",
     "particle_count",
+    "particles_left_domain",
 ]
 
 
@@ -87,7 +88,7 @@ class Slave:
         self.fmu.exitInitializationMode()
 
     def outputs(self):
-        names = [n for n in OUTPUTS if n != "particle_count"]
+        names = [n for n in OUTPUTS if n not in ("particle_count", "particles_left_domain")]
         return np.array(self.fmu.getReal([self.vr[n] for n in names]))
 
     def run(self, n, h):

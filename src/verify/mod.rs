@@ -16,6 +16,13 @@
 //! more resolutions, the order of self-convergence from the differences of the
 //! SPH values at the reference points (independent of the reference's own
 //! error, e.g. the scatter of an experiment).
+//!
+//! `verify.md` is stamped with the commit it was run from ([`source_commit`]:
+//! `MUDLINE_COMMIT` if set, else `git rev-parse --short HEAD` in the source
+//! tree, marked when the tree has uncommitted changes). Resolutions can be
+//! dropped per case with `MUDLINE_VERIFY_MIN_SPACING=CASE=Δd[,CASE=Δd…]`
+//! (beside `--min-spacing`, which applies to every case); the report's mode
+//! line names every dropped resolution.
 
 pub mod cases;
 pub mod plot;
@@ -136,6 +143,49 @@ pub fn default_scene_dir() -> Result<PathBuf, String> {
     Err(format!("no scene directory: neither {} nor {} exists (pass --scenes DIR)", here.display(), src.display()))
 }
 
+/// The commit the report is run from: `MUDLINE_COMMIT` if set, else the short
+/// hash of `HEAD` in the source tree (with "+ uncommitted changes" when the
+/// tree differs from it), else "unknown".
+pub fn source_commit() -> String {
+    if let Ok(c) = std::env::var("MUDLINE_COMMIT") {
+        if !c.trim().is_empty() {
+            return c.trim().to_string();
+        }
+    }
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let git = |args: &[&str]| std::process::Command::new("git").arg("-C").arg(dir).args(args).output().ok();
+    match git(&["rev-parse", "--short", "HEAD"]) {
+        Some(o) if o.status.success() => {
+            let hash = String::from_utf8_lossy(&o.stdout).trim().to_string();
+            let clean = git(&["diff", "--quiet", "HEAD", "--", "src", "Cargo.toml", "Cargo.lock", "examples/scenes"])
+                .is_some_and(|o| o.status.success());
+            if clean {
+                hash
+            } else {
+                format!("{hash} + uncommitted changes")
+            }
+        }
+        _ => "unknown".into(),
+    }
+}
+
+/// The minimum spacing `MUDLINE_VERIFY_MIN_SPACING` (`CASE=Δd`, comma-separated) sets for a case.
+fn per_case_min_spacing(case: &str) -> Result<Option<f64>, String> {
+    let Ok(v) = std::env::var("MUDLINE_VERIFY_MIN_SPACING") else { return Ok(None) };
+    parse_min_spacings(&v).map(|list| list.into_iter().find(|(c, _)| c == case).map(|(_, m)| m))
+}
+
+fn parse_min_spacings(v: &str) -> Result<Vec<(String, f64)>, String> {
+    v.split(',')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let (c, m) = p.split_once('=').ok_or_else(|| format!("MUDLINE_VERIFY_MIN_SPACING: `{p}` is not CASE=Δd"))?;
+            let m: f64 = m.trim().parse().map_err(|_| format!("MUDLINE_VERIFY_MIN_SPACING: `{m}` is not a spacing in m"))?;
+            Ok((c.trim().to_string(), m))
+        })
+        .collect()
+}
+
 /// Observed order between two resolutions.
 pub fn observed_order(e_coarse: f64, e_fine: f64, dd_coarse: f64, dd_fine: f64) -> f64 {
     (e_coarse / e_fine).ln() / (dd_coarse / dd_fine).ln()
@@ -164,7 +214,8 @@ pub fn run_all(opts: &VerifyOptions, mut log: impl FnMut(&str)) -> Result<Report
             continue;
         }
         let spacings: &[f64] = if opts.quick { &case.spacings_m[..1] } else { case.spacings_m };
-        for &dd in spacings.iter().filter(|&&dd| opts.min_spacing_m.is_none_or(|m| dd >= m)) {
+        let case_min = per_case_min_spacing(case.name)?;
+        for &dd in spacings.iter().filter(|&&dd| opts.min_spacing_m.is_none_or(|m| dd >= m) && case_min.is_none_or(|m| dd >= m)) {
             log(&format!("{}: Δd = {dd} m ...", case.name));
             let r = run_case(&case, &scene_path, dd, &opts.out_dir);
             let vals: Vec<String> = r
@@ -301,13 +352,24 @@ fn fmt_order(p: f64) -> String {
 
 fn write_markdown(report: &Report, opts: &VerifyOptions, path: &Path) -> Result<(), String> {
     let mut s = String::from("# mudline verification\n\n");
+    let mut dropped = String::new();
+    if let Some(m) = opts.min_spacing_m {
+        let _ = write!(dropped, ", resolutions finer than Δd = {m} m skipped");
+    }
+    if let Ok(v) = std::env::var("MUDLINE_VERIFY_MIN_SPACING") {
+        for (c, m) in parse_min_spacings(&v)? {
+            let _ = write!(dropped, ", {c}: resolutions finer than Δd = {m} m skipped");
+        }
+    }
     let _ = writeln!(
         s,
-        "Mode: {}{}. Scenes from `{}`. Every run's series is in `<case>/dd_<Δd>/series.csv`.\n",
+        "Commit {}. Mode: {}{dropped}. Scenes from `{}`. Every run's series is in `<case>/dd_<Δd>/series.csv`.\n",
+        source_commit(),
         if opts.quick { "quick (coarsest resolution only)" } else { "full" },
-        opts.min_spacing_m.map(|m| format!(", resolutions finer than Δd = {m} m skipped")).unwrap_or_default(),
         opts.scene_dir.display()
     );
+    let total: f64 = report.results.iter().map(|r| r.wall_s).sum();
+    let _ = writeln!(s, "Wall time of all runs: {total:.0} s.\n");
     s.push_str("| case | Δd [m] | particles | steps | wall [s] | particle-steps/s | error measure | error | tolerance | result |\n");
     s.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &report.results {
@@ -420,6 +482,14 @@ mod tests {
         // e = C Δd²: halving Δd quarters the error
         assert!((observed_order(0.04, 0.01, 0.2, 0.1) - 2.0).abs() < 1e-12);
         assert!((observed_order(0.3, 0.3, 0.2, 0.1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn per_case_minimum_spacings_parse() {
+        assert_eq!(parse_min_spacings("utube=0.1, dam_break = 0.02").unwrap(), vec![("utube".into(), 0.1), ("dam_break".into(), 0.02)]);
+        assert!(parse_min_spacings("utube").is_err());
+        assert!(parse_min_spacings("utube=x").is_err());
+        assert!(parse_min_spacings("").unwrap().is_empty());
     }
 
     #[test]

@@ -13,16 +13,14 @@ OUT/KIND_field_DD.png and prints a Markdown table.
 """
 
 import argparse
-import base64
 import csv
-import io
 import pathlib
 import re
-import struct
 import subprocess
 import tomllib
 import xml.etree.ElementTree as ET
 
+import meshio
 import numpy as np
 import matplotlib
 
@@ -45,18 +43,9 @@ def read_series(path):
 
 
 def read_vtu(path):
-    """Points and point-data arrays of a binary (base64, UInt64 header) VTU."""
-    root = ET.parse(path).getroot()
-    dtypes = {"Float64": "<f8", "UInt32": "<u4", "UInt64": "<u8", "UInt8": "u1"}
-    out = {}
-    for da in root.iter("DataArray"):
-        raw = base64.b64decode(da.text.strip())
-        n = struct.unpack("<Q", raw[:8])[0]
-        arr = np.frombuffer(raw[8:8 + n], dtype=dtypes[da.get("type")])
-        nc = int(da.get("NumberOfComponents", "1"))
-        name = da.get("Name") or "points"
-        out[name] = arr.reshape(-1, nc) if nc > 1 else arr
-    return out
+    """Points (key "points", n × 3) and point-data arrays of a `.vtu` snapshot, read with meshio."""
+    mesh = meshio.read(path)
+    return {"points": mesh.points, **mesh.point_data}
 
 
 def snapshots(run, phase):

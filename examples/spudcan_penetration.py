@@ -10,7 +10,10 @@ scene's start (tip at the mudline) to the target d/D, read from the FMU's own
                           resistance_force [N], resistance [Pa], pore_pressure_base [Pa],
                           excess_pore_pressure_base [Pa], max_excess_pore_pressure [Pa],
                           stable_time_step [s]
-    OUT/penetration.png   resistance and excess pore pressure against d/D
+    OUT/penetration.png   resistance and excess pore pressure against d/D, beside
+                          the ISO 19905-1 curves of the FMU's scene (`mudline iso`,
+                          when target/release/mudline is built) and the paper's
+                          points (Wu et al. 2018)
 
 Each FMU runs one scene (`fmu-build` makes target/fmu/Spudcan.fmu for the
 sand and SpudcanClay.fmu for the clay); the speed defaults to that FMU's
@@ -25,6 +28,7 @@ import argparse
 import csv
 import os
 import pathlib
+import subprocess
 import sys
 import time
 
@@ -34,9 +38,30 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUTPUTS = ["penetration_over_diameter", "penetration", "resistance_force", "resistance", "pore_pressure_base",
            "excess_pore_pressure_base", "max_excess_pore_pressure", "stable_time_step"]
 FMUS = {"sand": "Spudcan.fmu", "clay": "SpudcanClay.fmu"}
+SCENES = {"sand": ROOT / "examples/scenes/spudcan_sand.toml", "clay": ROOT / "examples/scenes/spudcan_clay.toml"}
+# Wu et al. (2018): sand resistance ≈ 550 kPa at d/D ≈ 0.3 (Fig. 14); clay maximum excess pore
+# pressure below the spudcan ≈ 60 kPa at d/D = 0.4 and ≈ 130 kPa at d/D = 0.8 (Fig. 20).
+PAPER_RESISTANCE = {"sand": [(0.3, 550e3)], "clay": []}
+PAPER_EXCESS = {"sand": [], "clay": [(0.4, 60e3), (0.8, 130e3)]}
 UNITS = {"penetration_over_diameter": "-", "penetration": "m", "resistance_force": "N", "resistance": "Pa",
          "pore_pressure_base": "Pa", "excess_pore_pressure_base": "Pa", "max_excess_pore_pressure": "Pa",
          "stable_time_step": "s"}
+
+
+def iso_curves(exe, scene, to):
+    """The ISO 19905-1 resistance curves of a scene from `mudline iso` (label → (d/D, Pa)), or {} and why."""
+    if not exe.is_file():
+        return {}, f"{exe} not built (cargo build --release): no ISO 19905-1 curves"
+    text = subprocess.run([str(exe), "iso", str(scene), "--to", str(to)],
+                          check=True, capture_output=True, text=True).stdout
+    rows = list(csv.reader(line for line in text.splitlines() if not line.startswith("#")))
+    head, data = rows[0], np.array([[float(x) for x in r] for r in rows[1:]])
+    curves = {}
+    for k, name in enumerate(head):
+        if name.startswith("iso"):
+            label = "ISO 19905-1 " + name.split(" [")[0].replace("iso_", "").replace("phi_", "φ = ").replace("deg", "°")
+            curves[label] = (data[:, 0], data[:, k])
+    return curves, None
 
 
 def main():
@@ -106,13 +131,27 @@ def main():
     except ImportError:
         print(f"wrote {out / 'penetration.csv'} (matplotlib missing: no plot)")
         return
+    # the references of the FMU's scene (none for an FMU given with --fmu)
+    kind = None if args.fmu else args.scene
+    curves = {}
+    if kind:
+        curves, why = iso_curves(target_dir / "release" / "mudline", SCENES[kind], max(target, float(dd[-1])) + 0.05)
+        if why:
+            print(f"note: {why}")
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 5), sharey=True)
-    a.plot(r["resistance"] / 1e3, dd)
+    a.plot(r["resistance"] / 1e3, dd, label="SPH (FMU)")
+    for name, (x, q) in curves.items():
+        a.plot(q / 1e3, x, "--", label=name)
+    for k, (x, q) in enumerate(PAPER_RESISTANCE.get(kind, [])):
+        a.plot(q / 1e3, x, "ks", label="Wu et al. (2018)" if k == 0 else None)
     a.set_xlabel("resistance [kPa]")
     a.set_ylabel("d / D [-]")
-    a.invert_yaxis()
+    a.set_ylim(max(target, float(dd[-1])) + 0.05, min(float(dd[0]), 0.0))
+    a.legend()
     b.plot(r["excess_pore_pressure_base"] / 1e3, dd, label="below the base centre")
     b.plot(r["max_excess_pore_pressure"] / 1e3, dd, label="maximum in the domain")
+    for k, (x, u) in enumerate(PAPER_EXCESS.get(kind, [])):
+        b.plot(u / 1e3, x, "ks", label="Wu et al. (2018), maximum below the spudcan" if k == 0 else None)
     b.set_xlabel("excess pore pressure [kPa]")
     b.legend()
     for ax in (a, b):

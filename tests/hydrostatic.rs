@@ -125,16 +125,10 @@ fn plane_strain_stays_at_rest_fine() {
 }
 
 /// r–z: the outer wall's ghosts carry the ring weight of their own radius
-/// (before, they kept their source's, the planar w p̃ and w σ' stopped growing
-/// with r at the wall and the unbalanced hoop term moved load from the
-/// skeleton to the pore water: +4.1 % / −7.2 % at Δd = 0.2 m, +2.5 % / −4.7 %
-/// at 0.1 m). Measured then: 0.39 % / 0.96 % at 0.2 m, 0.40 % / 0.35 % at 0.1 m
-/// (hydrostatic δ-SPH form).
+/// (`walls.rs::ring_scale`), so the planar w p̃ and w σ' keep growing with r at
+/// the wall and the hoop term stays balanced there.
 #[test]
-#[ignore = "misses target: with the linear δ-SPH form, σ'zz is off geostatic by 0.0206 at its worst (tol 0.02; pore pressure \
-            0.0040, tol 0.01; at the end −0.09 % at the base, −0.16 % at mid-depth; no wall crossing, axis drift 0.023 Δd) at \
-            Δd = 0.2 m, against 0.96 % with the hydrostatic form, whose pore drainage (k ≈ 8e-4 m/s against the scene's 1e-4) \
-            damped the column's slow settling between 4 and 16 s"]
+#[ignore = "misses target: σ'zz off geostatic by 0.0220 at Δd 0.2 m (max over 20,000 steps), target ≤ 0.02 (docs/verification.md, r–z rest state)"]
 fn axisymmetric_stays_at_rest_coarse() {
     assert_at_rest(&run(0.2, true));
 }

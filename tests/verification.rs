@@ -48,8 +48,7 @@ fn run_case(case: &str, file: &str, dd: f64, t_end: f64) -> (mudline::verify::Ev
 
 /// Dam-break surge front against Martin & Moyce (1952), 5 %.
 #[test]
-#[ignore = "misses target: measured max |Z − Z_ref|/Z_ref = 0.226 at Δd = 0.04 m (tol 0.05), worst at T = 1.19 \
-            with SPH ahead (Z − Z_ref = +0.33); the experiment's release lags early on"]
+#[ignore = "misses target: front error 0.226 at Δd 0.04 m (SPH ahead at T = 1.19), target ≤ 0.05 (docs/verification.md, dam_break)"]
 fn dam_break_front_within_5_percent() {
     let (ev, _, _) = run_case("dam_break", "dam_break.toml", 0.04, 0.6);
     assert!(ev.errors[0] <= 0.05, "dam break front error {:.4} (tolerance 0.05): {}", ev.errors[0], ev.note);
@@ -64,9 +63,8 @@ fn consolidation(dd: f64) -> &'static mudline::verify::Evaluation {
 }
 
 /// Terzaghi consolidation for the plate's load table, 5 % of q, Δd = 1.0 m
-/// (ten particles over the column's height). Measured 0.0117 with the
-/// continuity's lattice normalisation (0.0181 before it; 0.0478 with the
-/// hydrostatic δ-SPH form, 0.0508 with the raw pair drag, when this test was ignored).
+/// (ten particles over the column's height; the measured value is in
+/// docs/verification.md).
 #[test]
 fn consolidation_coarse_within_5_percent() {
     let ev = consolidation(1.0);
@@ -85,11 +83,7 @@ fn consolidation_within_5_percent() {
 /// resolutions of a coarse column (10 and 20 particles over its height) are
 /// not in the asymptotic range.
 #[test]
-#[ignore = "misses target: 0.0117 → 0.0199 of q from Δd = 1 to 0.5 m (0.0141 at 0.25 m in `mudline verify`; 0.0181 / \
-            0.0246 / 0.0192 before the continuity's lattice normalisation). At Δd 0.5 and 0.25 m the error is mostly the \
-            drained top's offset: at t = 2 s the excess pore pressure extrapolated to the soil surface is 282 / 173 Pa \
-            (1.9 / 1.2 % of q) instead of zero, falling with Δd from 0.5 m on; the ten-particle column at 1 m lies below \
-            that trend (docs/verification.md)"]
+#[ignore = "misses target: error 0.0123 → 0.0199 of q from Δd 1 to 0.5 m, target: falls (docs/verification.md, consolidation)"]
 fn consolidation_error_falls_as_spacing_halves() {
     let (coarse, fine) = (consolidation(1.0), consolidation(0.5));
     let p = mudline::verify::observed_order(coarse.errors[0], fine.errors[0], 1.0, 0.5);
@@ -246,18 +240,16 @@ fn utube_at_rest_keeps_its_levels() {
 
 /// As above with the body's mirror images and one lattice (Δd for free and pore
 /// water): with the continuity density alone the water slowly over-packs
-/// (measured before the soil row under the roof was kept: kernel coverage
-/// Σ A W from the lattice's 1.018 to 1.095 and both levels 0.13 m lower after
-/// 50 s; now 0.26 m in 30 s); `water.packing_relaxation` = 0.01 ties the
-/// density to the packing (measured: levels within 0.021 m over 30 s).
+/// (the levels move by about 0.26 m in 30 s); `water.packing_relaxation` =
+/// 0.01 ties the density to the packing (the levels stay within about 0.02 m
+/// over 30 s; the test prints both).
 /// Asserted: with the relaxation both levels stay within 0.03 m of their
 /// start, and without it the drift is larger than that — the test would
 /// notice if the relaxation stopped doing anything. (With the body's wall
-/// particles the drift without relaxation is 0.012 m: the corners were its
-/// source.) The roof's soil friction is 1.0 here, not the scene's 1000: that
-/// stick spring at the block's upstream top corner was marginally stable in
-/// its velocity form (the 30 s run completed or blew up at 21 s depending on
-/// the step sequence), and this test is about the water's packing.
+/// particles the drift without relaxation is about 0.01 m: the corners are its
+/// source.) The roof's soil friction is 1.0 here, not the scene's 1000: this
+/// test is about the water's packing, not the stick at the block's upstream
+/// top corner.
 #[test]
 fn utube_mirror_images_keep_their_levels_with_packing_relaxation() {
     let drift = |relax: f64| {

@@ -123,8 +123,8 @@ fn utube_level_difference_follows_darcy() {
 }
 
 /// The U-tube's error over 0–40 s falls as Δd halves from 0.2 to 0.1 m
-/// (measured 0.144 → 0.021, observed order 2.8; 0–200 s in `mudline verify`:
-/// 0.144 / 0.021 / 0.012 at 0.2 / 0.1 / 0.05 m, docs/verification.md).
+/// (measured 0.144 → 0.021, observed order 2.8; the 0–200 s errors are in
+/// docs/verification.md).
 #[test]
 fn utube_error_falls_as_spacing_halves() {
     let (coarse, fine) = (utube(0.2), utube(0.1));

@@ -239,8 +239,8 @@ macro_rules! var {
 }
 
 /// The table, in model-description order. Retired value references, never to
-/// be reused: 0 (`scene`, a String parameter choosing the scene; each FMU now
-/// runs the scene it was packaged with).
+/// be reused: 0 (`scene`, a String parameter choosing the scene; each FMU
+/// runs the scene it is packaged with).
 #[rustfmt::skip]
 pub const VARIABLES: &[Variable] = &[
     var!(LoadControl, "load_control", 1, Boolean, Parameter, Fixed, None, None, None, Some("bodies[spudcan].motion"),

@@ -288,8 +288,8 @@ impl WaterSection {
     /// still-water level the scene starts from (its regions' initial levels
     /// and `reference_level_m`). The symmetric term then acts on p − p̂ ≥ 0 at
     /// the start; from a higher level the remainder is negative in part of the
-    /// pores and pulls the pore water into clumps (measured in the U-tube,
-    /// docs/verification.md 2026-12-20, ninth session). Scenes with one level
+    /// pores and pulls the pore water into clumps (measured in the U-tube: its
+    /// block's pores lost their water particles; CHANGELOG.md, 07f6ed8). Scenes with one level
     /// get `reference_level_m`.
     pub fn background_level_m(&self) -> f64 {
         let mut level = self.reference_level_m;

@@ -2,7 +2,7 @@
 //! series and its scene (no fitted constants) and says in `note` where the
 //! run is worst.
 //!
-//! To add a case (e.g. the U-tube or consolidation once their scenes exist):
+//! To add a case:
 //! write `fn my_case(scene: &Scene, series: &Series) -> Result<Evaluation, String>`
 //! that takes the reference's parameters from the scene (soil, water, regions,
 //! probe positions) and compares the probe columns by name

@@ -7,10 +7,9 @@ import pathlib
 import subprocess
 import xml.etree.ElementTree as ET
 
+import meshio  # scripts/python-env installs it
 import numpy as np
 import pytest
-
-meshio = pytest.importorskip("meshio")
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 

@@ -10,7 +10,7 @@
 //! cgroup's memory limit, whichever is least (Linux; elsewhere no limit is
 //! known and nothing is refused).
 
-use crate::scene::{Region, Scene};
+use crate::scene::{AxisPiece, Region, Scene};
 
 /// Memory per particle of a running simulation at its peak [B]: the state,
 /// packed points, ghosts, neighbour lists and scratch
@@ -24,24 +24,25 @@ pub const BYTES_PER_PARTICLE: f64 = 2048.0;
 
 /// An upper bound on the particles `scene::build_particles` fills.
 pub fn particle_bound(scene: &Scene) -> f64 {
-    let d = &scene.domain;
     let dd = scene.simulation.spacing_m;
     if !(dd > 0.0 && dd.is_finite()) {
         return f64::INFINITY;
     }
     let sites = |dd: f64, regions: &[Region]| -> f64 {
-        let nx = ((d.x_max_m - d.x_min_m) / dd).floor().max(0.0) + 1.0;
-        let nz = ((d.z_max_m - d.z_min_m) / dd).floor().max(0.0) + 1.0;
+        // the fitted lattice's pieces that a region's bounding box reaches, whole
+        let [px, pz] = crate::scene::lattice_axes(scene, dd);
+        let within = |pieces: &[AxisPiece], lo: f64, hi: f64| -> f64 {
+            pieces.iter().filter(|p| p.to_m > lo && p.from_m < hi).map(|p| p.count as f64).sum()
+        };
+        let all = within(&px, f64::NEG_INFINITY, f64::INFINITY) * within(&pz, f64::NEG_INFINITY, f64::INFINITY);
         let inside: f64 = regions
             .iter()
             .map(|r| {
                 let b = region_bbox(r);
-                let w = (b[2].min(d.x_max_m) - b[0].max(d.x_min_m)).max(0.0);
-                let h = (b[3].min(d.z_max_m) - b[1].max(d.z_min_m)).max(0.0);
-                ((w / dd).floor() + 1.0).min(nx) * ((h / dd).floor() + 1.0).min(nz)
+                within(&px, b[0], b[2]) * within(&pz, b[1], b[3])
             })
             .sum();
-        inside.min(nx * nz)
+        inside.min(all)
     };
     let water = scene.water.as_ref().map_or(0.0, |w| {
         let own = w.free_water_spacing_ratio.map_or(0.0, |r| sites(r * dd, &w.regions));

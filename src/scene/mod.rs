@@ -11,7 +11,9 @@
 mod build;
 mod validate;
 
-pub use build::{build_particles, hydrostatic_pressure, InitialParticles};
+pub use build::{
+    build_particles, build_report, hydrostatic_pressure, lattice_axes, AxisPiece, BodyFill, BuildReport, InitialParticles, RegionFill,
+};
 
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -38,8 +38,10 @@ fn box_at(z_bottom_m: f64, spacing_m: f64) -> BoxForces {
     let mut scene = common::scene("hydrostatic.toml");
     scene.simulation.spacing_m = spacing_m;
     let (x0, x1, z0, z1) = (0.6, 1.4, z_bottom_m, z_bottom_m + 0.4);
+    // the buried box starts in the soil: the soil it covers is removed
+    let embedded = z0 < 2.0;
     let body: BodySection = toml::from_str(&format!(
-        "name = \"box\"\nghost_walls = true\nsoil_friction = 0.0\nwater_friction = 0.0\n\
+        "name = \"box\"\nghost_walls = true\nembedded = {embedded}\nsoil_friction = 0.0\nwater_friction = 0.0\n\
          [shape]\nkind = \"polygon\"\npoints_m = [[{x0}, {z0}], [{x1}, {z0}], [{x1}, {z1}], [{x0}, {z1}]]\n\
          [motion]\nkind = \"fixed\"\n"
     ))

@@ -626,6 +626,7 @@ fn contact_forces_balance_the_body_force() {
         + r#"
 [[bodies]]
 name = "block"
+embedded = true
 soil_friction = 0.5
 water_friction = 0.0
 [bodies.shape]

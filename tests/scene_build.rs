@@ -6,7 +6,9 @@
 //!   that fill the regions' areas exactly.
 //! - Where every region divides evenly by Δd the sites are the plain lattice
 //!   x_min + (i + ½)Δd bit for bit, as before the fitting.
-//! - A body resting on a fitted region's edge keeps the row under it.
+//! - A body that covers soil at t = 0 is refused, naming it and the overlap,
+//!   unless `embedded = true` (then the report counts what it removed); a
+//!   body resting on a fitted region's edge keeps the row under it.
 
 mod common;
 
@@ -153,6 +155,49 @@ fn the_memory_bound_covers_the_fitted_lattice() {
     }
 }
 
+fn sand_with_tip_at(tip_z: f64) -> Scene {
+    let mut s = common::scene("spudcan_sand.toml");
+    s.simulation.spacing_m = 0.5;
+    match &mut s.bodies[0].shape {
+        mudline::scene::ShapeSection::Spudcan { tip_z_m, .. } => *tip_z_m = tip_z,
+        _ => panic!("not a spudcan"),
+    }
+    s
+}
+
+#[test]
+fn a_body_placed_in_the_soil_is_refused_naming_it_and_the_overlap() {
+    // before: built silently without the soil the spudcan covers
+    let e = build_particles(&sand_with_tip_at(6.0)).err().expect("a spudcan 1 m into the soil was accepted");
+    assert_eq!(e.key, "bodies[0]", "{e}");
+    assert!(e.message.contains("`spudcan` covers"), "{e}");
+    assert!(e.message.contains("soil particle sites at t = 0"), "{e}");
+    assert!(e.message.contains("inside it"), "{e}");
+    assert!(e.message.contains("bodies[0].embedded = true"), "{e}");
+    // the same through Simulation::new
+    let e = mudline::Simulation::new(sand_with_tip_at(6.0)).err().expect("accepted");
+    assert_eq!(e.key, "bodies[0]", "{e}");
+    // on the mudline (the shipped scene): built, nothing removed
+    let p = build(&sand_with_tip_at(7.0));
+    assert_eq!(p.report.bodies[0].soil_removed, 0);
+    assert!(p.report.bodies[0].water_removed > 0, "the spudcan stands in water");
+}
+
+#[test]
+fn an_embedded_body_states_the_particles_it_removed() {
+    let mut s = sand_with_tip_at(6.0);
+    s.bodies[0].embedded = true;
+    let p = build(&s);
+    let mut free = s.clone();
+    free.bodies.clear();
+    let all = build(&free).soil.unwrap().x.len();
+    let b = &p.report.bodies[0];
+    let kept = p.soil.as_ref().unwrap().x.len();
+    assert!(b.soil_removed > 0 && kept + b.soil_removed == all, "removed {}, kept {kept}, without the body {all}", b.soil_removed);
+    // the tip is 1 m into the sand: the deepest removed site lies well inside it
+    assert!(b.deepest_soil_m < -0.3, "deepest removed site {} m from the surface", b.deepest_soil_m);
+    assert!(p.report.to_string().contains(&format!("embedded: {} soil particles removed", b.soil_removed)), "{}", p.report);
+}
 
 /// The consolidation plate rests on the soil at z = 10 m; at Δd 0.35 m the
 /// column's 10 m are 29 rows of 0.345 m, the top row 0.172 m under the plate,
@@ -169,6 +214,7 @@ fn a_body_resting_on_a_fitted_edge_keeps_the_row_under_it() {
     assert_eq!(r.particles, rows * cols, "{r:?}");
     assert!((r.built_top_m - 10.0).abs() <= 1e-12, "{r:?}");
 }
+
 
 #[test]
 fn a_layer_under_one_and_a_half_spacings_is_reported() {

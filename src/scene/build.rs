@@ -231,7 +231,10 @@ impl RegionFill {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyFill {
     pub name: String,
-    /// Soil sites inside it or closer than its contact distance: removed.
+    /// `bodies[].embedded`: the body starts inside the soil.
+    pub embedded: bool,
+    /// Soil sites inside it or closer than its contact distance: removed
+    /// (an embedded body) or refused (any other).
     pub soil_removed: usize,
     /// Water sites it displaced (free water it stands in, pore water of the
     /// soil it covers).
@@ -305,7 +308,7 @@ impl std::fmt::Display for BuildReport {
         for b in &self.bodies {
             write!(f, "\n  body `{}`: displaces {} water sites", b.name, b.water_removed)?;
             if b.soil_removed > 0 {
-                write!(f, "; {} soil particles removed (down to {:.3} m inside it)", b.soil_removed, -b.deepest_soil_m)?;
+                write!(f, "; embedded: {} soil particles removed (down to {:.3} m inside it)", b.soil_removed, -b.deepest_soil_m)?;
             }
         }
         Ok(())
@@ -333,7 +336,7 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
     let mut bodies: Vec<BodyFill> = scene
         .bodies
         .iter()
-        .map(|b| BodyFill { name: b.name.clone(), soil_removed: 0, water_removed: 0, deepest_soil_m: f64::INFINITY })
+        .map(|b| BodyFill { name: b.name.clone(), embedded: b.embedded, soil_removed: 0, water_removed: 0, deepest_soil_m: f64::INFINITY })
         .collect();
     // No particle starts inside a body it touches or within its contact distance
     // d0 (a particle found inside d0 gets the full penalty kick at once); a
@@ -500,6 +503,24 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
                 so.youngs.push(ss.youngs_modulus_pa + ss.youngs_modulus_gradient_pa_m * depth);
                 so.cohesion.push(ss.cohesion_pa + ss.cohesion_gradient_pa_m * depth);
             }
+        }
+        // a body placed in the soil would silently take the soil it covers
+        if let Some((k, b)) = bodies.iter().enumerate().find(|(_, b)| b.soil_removed > 0 && !b.embedded) {
+            let d0 = scene.bodies[k].contact_distance_m.map(|d0| format!("{d0} m")).unwrap_or_else(|| format!("Δd/2 = {} m", 0.5 * dd));
+            let depth = if b.deepest_soil_m < 0.0 {
+                format!("the deepest {:.3} m inside it", -b.deepest_soil_m)
+            } else {
+                format!("all outside it but closer than its contact distance {d0}")
+            };
+            return Err(SceneError::new(
+                format!("bodies[{k}]"),
+                format!(
+                    "`{}` covers {} soil particle sites at t = 0 ({depth}): place it on or above the soil \
+                     (its contact distance {d0} from the nearest soil row), or set bodies[{k}].embedded = true \
+                     to start it embedded with those particles removed",
+                    b.name, b.soil_removed
+                ),
+            ));
         }
         if so.x.is_empty() {
             return Err(SceneError::new("soil.regions", format!("contain no lattice site at spacing_m = {dd}")));

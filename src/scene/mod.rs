@@ -545,6 +545,11 @@ pub struct BodySection {
     /// frictional contact). The body must be convex.
     #[serde(default)]
     pub ghost_walls: bool,
+    /// The body starts inside the soil (a foundation already installed): the
+    /// soil it covers at t = 0 is removed, and the build report says how
+    /// many particles. Without it a body that covers soil is refused.
+    #[serde(default)]
+    pub embedded: bool,
     /// Water meets fixed wall particles inside the body (Adami et al. 2012:
     /// pressure interpolated from the water around each, extrapolated
     /// hydrostatically) instead of mirror images; soil still gets images.

@@ -9,10 +9,11 @@
 //! - A body that covers soil at t = 0 is refused, naming it and the overlap,
 //!   unless `embedded = true` (then the report counts what it removed); a
 //!   body resting on a fitted region's edge keeps the row under it.
+//! - Structure features under one spacing are reported.
 
 mod common;
 
-use mudline::scene::{build_particles, InitialParticles, Scene};
+use mudline::scene::{build_particles, BuildReport, InitialParticles, Scene};
 
 fn build(scene: &Scene) -> InitialParticles {
     build_particles(scene).unwrap_or_else(|e| panic!("{e}"))
@@ -215,6 +216,33 @@ fn a_body_resting_on_a_fitted_edge_keeps_the_row_under_it() {
     assert!((r.built_top_m - 10.0).abs() <= 1e-12, "{r:?}");
 }
 
+fn features(r: &BuildReport) -> Vec<(&str, f64)> {
+    r.thin_features.iter().map(|t| (t.feature.as_str(), t.size_m)).collect()
+}
+
+#[test]
+fn features_thinner_than_the_spacing_are_reported() {
+    let mut s = common::scene("spudcan_sand.toml");
+    s.simulation.spacing_m = 1.0;
+    let r = build(&s).report;
+    let f = features(&r);
+    eprintln!("{:#?}", r.warnings());
+    assert!(f.iter().any(|(w, v)| w.contains("underside cone") && *v == 0.54), "{f:?}");
+    assert!(f.iter().any(|(w, v)| w.contains("rim") && *v == 0.15), "{f:?}");
+    assert!(r.warnings().iter().any(|w| w.contains("body `spudcan`: underside cone height") && w.contains("0.54 m") && w.contains("Δd = 1 m")), "{:?}", r.warnings());
+    // at the scene's 0.25 m only the 0.15 m rim is under one spacing
+    s.simulation.spacing_m = 0.25;
+    let f = features(&build(&s).report).into_iter().map(|(w, _)| w.to_string()).collect::<Vec<_>>();
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert!(f[0].contains("rim"), "{f:?}");
+    // a polygon: the consolidation plate is 0.5 m thick
+    let mut c = common::scene("consolidation.toml");
+    c.simulation.spacing_m = 1.0;
+    let f = features(&build(&c).report).into_iter().map(|(w, v)| (w.to_string(), v)).collect::<Vec<_>>();
+    assert!(f.iter().any(|(w, v)| w.contains("thickness") && (*v - 0.5).abs() < 1e-12), "{f:?}");
+    c.simulation.spacing_m = 0.5;
+    assert!(build(&c).report.thin_features.is_empty());
+}
 
 #[test]
 fn a_layer_under_one_and_a_half_spacings_is_reported() {

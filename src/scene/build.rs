@@ -244,6 +244,31 @@ pub struct BodyFill {
     pub deepest_soil_m: f64,
 }
 
+/// A part of a body smaller than the particle spacing: the particles cannot
+/// resolve its shape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThinFeature {
+    pub body: String,
+    /// What it is, e.g. `underside cone height (underside_height_m)`.
+    pub feature: String,
+    pub size_m: f64,
+    pub spacing_m: f64,
+}
+
+impl std::fmt::Display for ThinFeature {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "body `{}`: {} {} m is under one particle spacing Δd = {} m ({:.2} Δd): the particles do not resolve it",
+            self.body,
+            self.feature,
+            self.size_m,
+            self.spacing_m,
+            self.size_m / self.spacing_m
+        )
+    }
+}
+
 /// What [`build_particles`] built: the lattice, the particles of each region,
 /// the surfaces as built, what each body took, and warnings.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -260,6 +285,8 @@ pub struct BuildReport {
     /// Top of the soil as built: its highest row plus half that row's spacing [m].
     pub mudline_m: Option<f64>,
     pub bodies: Vec<BodyFill>,
+    /// Body features thinner than Δd.
+    pub thin_features: Vec<ThinFeature>,
     /// Regions whose spacing departs from Δd by more than a quarter (a layer
     /// thinner than 1.5 Δd holds one row).
     pub uneven_regions: Vec<String>,
@@ -276,7 +303,9 @@ impl BuildReport {
 
     /// The report's warnings, one line each.
     pub fn warnings(&self) -> Vec<String> {
-        self.uneven_regions.clone()
+        let mut w: Vec<String> = self.thin_features.iter().map(|t| t.to_string()).collect();
+        w.extend(self.uneven_regions.iter().cloned());
+        w
     }
 }
 
@@ -313,6 +342,54 @@ impl std::fmt::Display for BuildReport {
         }
         Ok(())
     }
+}
+
+/// The features of each body thinner than Δd: a spudcan's named heights and
+/// leg radius; a polygon's narrowest width (over its edges' directions) and
+/// its shortest edge.
+pub fn thin_features(scene: &Scene) -> Vec<ThinFeature> {
+    let dd = scene.simulation.spacing_m;
+    let mut out = Vec::new();
+    for b in &scene.bodies {
+        let mut feature = |what: String, size: f64| {
+            // a zero size is a part the body does not have
+            if size > 0.0 && size < dd {
+                out.push(ThinFeature { body: b.name.clone(), feature: what, size_m: size, spacing_m: dd });
+            }
+        };
+        match &b.shape {
+            ShapeSection::Spudcan { underside_height_m, widest_height_m, upper_height_m, leg_radius_m, .. } => {
+                feature("underside cone height (underside_height_m)".into(), *underside_height_m);
+                feature("rim, the widest section's height (widest_height_m)".into(), *widest_height_m);
+                feature("upper cone height (upper_height_m)".into(), *upper_height_m);
+                feature("leg radius (leg_radius_m)".into(), *leg_radius_m);
+            }
+            ShapeSection::Polygon { points_m } => {
+                let n = points_m.len();
+                let edge = |k: usize| (points_m[k], points_m[(k + 1) % n]);
+                let len = |k: usize| {
+                    let (a, c) = edge(k);
+                    (c[0] - a[0]).hypot(c[1] - a[1])
+                };
+                // the polygon's extent across each edge: its width for a convex polygon
+                let width = (0..n)
+                    .filter(|&k| len(k) > 0.0)
+                    .map(|k| {
+                        let (a, c) = edge(k);
+                        let l = len(k);
+                        let across = |p: &[f64; 2]| ((c[0] - a[0]) * (p[1] - a[1]) - (c[1] - a[1]) * (p[0] - a[0])) / l;
+                        points_m.iter().map(|p| across(p).abs()).fold(0.0, f64::max)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                feature("thickness (narrowest width)".into(), width);
+                if let Some(k) = (0..n).min_by(|&i, &j| len(i).total_cmp(&len(j))) {
+                    let short = (0..n).filter(|&i| len(i) > 0.0 && len(i) < dd).count();
+                    feature(format!("shortest edge (points_m[{k}] to points_m[{}]; {short} of {n} edges are under Δd)", (k + 1) % n), len(k));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Builds the particles of `scene` and returns only what was built.
@@ -561,6 +638,7 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
         soil_regions: soil_fills,
         mudline_m,
         bodies,
+        thin_features: thin_features(scene),
         uneven_regions,
     };
     Ok(InitialParticles { water, soil, water_pressure, report })

@@ -12,7 +12,8 @@ mod build;
 mod validate;
 
 pub use build::{
-    build_particles, build_report, hydrostatic_pressure, lattice_axes, AxisPiece, BodyFill, BuildReport, InitialParticles, RegionFill,
+    build_particles, build_report, hydrostatic_pressure, lattice_axes, thin_features, AxisPiece, BodyFill, BuildReport, InitialParticles,
+    RegionFill, ThinFeature,
 };
 
 use serde::{Deserialize, Serialize};

@@ -37,8 +37,9 @@ PAPER = {"sand": [(0.3, 550e3)], "clay": [(0.4, 60e3), (0.8, 130e3)]}
 
 
 def read_series(path):
+    # (the last line, "# end: finished at t = …" or "# end: stopped …", is a comment)
     with open(path) as f:
-        rows = list(csv.reader(f))
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
     head = [h.split(" [")[0] for h in rows[0]]
     data = np.array([[float(x) for x in r] for r in rows[1:]])
     return {h: data[:, k] for k, h in enumerate(head)}

@@ -1,6 +1,7 @@
 //! End-to-end checks of the output and verification plumbing on small runs
 //! (they check files and structure, not accuracy: `mudline verify` reports that).
 
+use mudline::output::SeriesEnd;
 use std::path::{Path, PathBuf};
 
 fn scenes() -> PathBuf {
@@ -30,6 +31,16 @@ fn run_writes_series_and_snapshots() {
     let csv = mudline::output::Series::read_csv(&out.join("series.csv")).unwrap();
     assert_eq!(csv.headers, vec!["front_position [m]"]);
     assert!((csv.time_s[5] - 0.05).abs() < 1e-12);
+    // the last line says the run finished, and when (written to 10 digits, as the rows)
+    match (&csv.end, &s.series.end) {
+        (Some(SeriesEnd::Finished { time_s }), Some(SeriesEnd::Finished { time_s: t })) => {
+            assert!((time_s - 0.05).abs() < 1e-12 && *t == s.time_s, "{time_s} s, {t} s");
+        }
+        other => panic!("series end {other:?}"),
+    }
+    let text = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let last = text.lines().last().unwrap();
+    assert!(last.starts_with("# end: finished at t = 5.0"), "{last}");
     let pvd = std::fs::read_to_string(out.join("water.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), 4);
     let vtu = std::fs::read_to_string(out.join("water_00001.vtu")).unwrap();
@@ -37,6 +48,32 @@ fn run_writes_series_and_snapshots() {
         assert!(vtu.contains(field), "water snapshot lacks {field}");
     }
     assert!(!out.join("soil.pvd").exists(), "no soil in the dam break");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// A run the solver stops early ends its series with where and why.
+#[test]
+fn a_stopped_run_says_so_at_the_end_of_its_series() {
+    let mut scene = mudline::Scene::from_file(&scenes().join("dam_break.toml")).unwrap();
+    scene.simulation.spacing_m = 0.1;
+    scene.simulation.end_time_s = 0.05;
+    scene.simulation.max_steps = Some(3);
+    let mut sim = mudline::Simulation::new(scene).unwrap();
+    let out = tmp("stopped");
+    let s = mudline::output::run(&mut sim, &mudline::output::RunOptions { out_dir: out.clone(), snapshots: false }, |_| {}).unwrap();
+    let e = s.error.expect("the step limit stops the run");
+    let csv = mudline::output::Series::read_csv(&out.join("series.csv")).unwrap();
+    match &csv.end {
+        Some(SeriesEnd::Stopped { time_s, step, message }) => {
+            assert!((time_s / s.time_s - 1.0).abs() < 1e-9, "{time_s} s, the run stopped at {} s", s.time_s);
+            assert!(*time_s < 0.05, "stopped at {time_s} s, before the end time");
+            assert_eq!(*time_s, *csv.time_s.last().unwrap(), "the last row is the state at the stop");
+            assert_eq!(*step, sim.steps());
+            assert_eq!(*message, e.to_string());
+            assert!(message.contains("simulation.max_steps = 3"), "{message}");
+        }
+        other => panic!("series end {other:?}"),
+    }
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -4,6 +4,18 @@
 //! `name [unit]` from [`crate::probes::headers`]. Every row is flushed as it is
 //! written, so a run that stops with an error keeps every row up to the stop.
 //! Missing values (a probe reading a phase that is absent) are written `NaN`.
+//!
+//! A run that ends writes one last line, a comment, saying how
+//! ([`SeriesEnd`]):
+//!
+//! ```text
+//! # end: finished at t = 8.000000000e-1 s
+//! # end: stopped at t = 1.234000000e0 s (step 4567): <the solver's error>
+//! ```
+//!
+//! A series without it is of a run that did not end (killed, crashed, or
+//! still running). Readers skip lines that start with `#` (numpy's
+//! `loadtxt` does by default, pandas with `comment="#"`).
 
 use super::OutputError;
 use std::fs::File;
@@ -54,8 +66,57 @@ impl SeriesWriter {
         self.out.flush().map_err(|e| OutputError::io(&self.path, e))
     }
 
+    /// Writes the end line (the last line of the file) and flushes it.
+    pub fn finish(&mut self, end: &SeriesEnd) -> Result<(), OutputError> {
+        writeln!(self.out, "{end}").map_err(|e| OutputError::io(&self.path, e))?;
+        self.out.flush().map_err(|e| OutputError::io(&self.path, e))
+    }
+
     pub fn path(&self) -> &Path {
         &self.path
+    }
+}
+
+/// How a run ended, as the last line of `series.csv` says.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SeriesEnd {
+    /// It reached its end time.
+    Finished { time_s: f64 },
+    /// The solver stopped it early with an error.
+    Stopped { time_s: f64, step: u64, message: String },
+}
+
+const END_MARK: &str = "# end: ";
+
+impl std::fmt::Display for SeriesEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SeriesEnd::Finished { time_s } => write!(f, "{END_MARK}finished at t = {time_s:.9e} s"),
+            // one line, whatever the message holds
+            SeriesEnd::Stopped { time_s, step, message } => {
+                write!(f, "{END_MARK}stopped at t = {time_s:.9e} s (step {step}): {}", message.replace(['\n', '\r'], " "))
+            }
+        }
+    }
+}
+
+impl SeriesEnd {
+    /// Parses an end line as [`SeriesEnd`]'s `Display` writes it.
+    pub fn parse(line: &str) -> Option<SeriesEnd> {
+        let rest = line.trim_end().strip_prefix(END_MARK)?;
+        if let Some(t) = rest.strip_prefix("finished at t = ") {
+            return Some(SeriesEnd::Finished { time_s: t.strip_suffix(" s")?.parse().ok()? });
+        }
+        let rest = rest.strip_prefix("stopped at t = ")?;
+        let (t, rest) = rest.split_once(" s (step ")?;
+        let (step, message) = rest.split_once("): ")?;
+        Some(SeriesEnd::Stopped { time_s: t.parse().ok()?, step: step.parse().ok()?, message: message.to_string() })
+    }
+
+    pub fn time_s(&self) -> f64 {
+        match self {
+            SeriesEnd::Finished { time_s } | SeriesEnd::Stopped { time_s, .. } => *time_s,
+        }
     }
 }
 
@@ -67,12 +128,14 @@ pub struct Series {
     pub time_s: Vec<f64>,
     /// columns[k][row]
     pub columns: Vec<Vec<f64>>,
+    /// How the run ended (None: the file has no end line, the run did not end).
+    pub end: Option<SeriesEnd>,
 }
 
 impl Series {
     pub fn new(headers: Vec<String>) -> Self {
         let n = headers.len();
-        Self { headers, time_s: Vec::new(), columns: vec![Vec::new(); n] }
+        Self { headers, time_s: Vec::new(), columns: vec![Vec::new(); n], end: None }
     }
 
     pub fn push(&mut self, time_s: f64, values: &[f64]) {
@@ -126,6 +189,12 @@ impl Series {
         for (i, line) in lines.enumerate() {
             let line = line.map_err(|e| OutputError::io(path, e))?;
             if line.trim().is_empty() {
+                continue;
+            }
+            if line.starts_with('#') {
+                if let Some(end) = SeriesEnd::parse(&line) {
+                    s.end = Some(end);
+                }
                 continue;
             }
             let vals: Result<Vec<f64>, _> = line.split(',').map(|v| v.trim().parse::<f64>()).collect();
@@ -183,6 +252,28 @@ mod tests {
         assert_eq!(s.interpolate("front", 0.6), None);
         assert_eq!(s.interpolate("p", 0.25), None);
         drop(w);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn end_lines_round_trip_and_readers_skip_them() {
+        for end in [
+            SeriesEnd::Finished { time_s: 0.8 },
+            SeriesEnd::Stopped { time_s: 1.25, step: 4567, message: "soil particle 13 at (1.64, 0.018) m: porosity 0.0092".into() },
+        ] {
+            assert_eq!(SeriesEnd::parse(&end.to_string()), Some(end.clone()), "{end}");
+        }
+        let multi = SeriesEnd::Stopped { time_s: 2.0, step: 1, message: "a\nb".into() };
+        assert_eq!(multi.to_string().lines().count(), 1);
+        let dir = std::env::temp_dir().join(format!("mudline-csv3-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("series.csv");
+        let mut w = SeriesWriter::create(&p, &["a [m]".into()]).unwrap();
+        w.write_row(0.0, &[1.0]).unwrap();
+        assert_eq!(Series::read_csv(&p).unwrap().end, None, "no end line yet");
+        w.finish(&SeriesEnd::Finished { time_s: 0.0 }).unwrap();
+        let s = Series::read_csv(&p).unwrap();
+        assert_eq!((s.len(), s.end), (1, Some(SeriesEnd::Finished { time_s: 0.0 })));
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -1,8 +1,9 @@
 //! Run output: the probe series (`series.csv`, [`csv`]) and particle
 //! snapshots (`.vtu` + `.pvd`, [`vtk`]), and [`run`], the loop that advances a
 //! simulation and writes both at the scene's intervals. A solver error stops
-//! the loop but not the output: everything up to the error is on disk and the
-//! error is returned in the [`RunSummary`].
+//! the loop but not the output: everything up to the error is on disk, the
+//! series ends with a line saying where and why it stopped ([`SeriesEnd`]),
+//! and the error is returned in the [`RunSummary`].
 
 pub mod csv;
 pub mod vtk;
@@ -11,7 +12,7 @@ use crate::sim::{Simulation, StepError};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-pub use csv::{Series, SeriesWriter};
+pub use csv::{Series, SeriesEnd, SeriesWriter};
 pub use vtk::SnapshotWriter;
 
 /// An output file could not be written or read.
@@ -123,6 +124,12 @@ pub fn run(sim: &mut Simulation, opts: &RunOptions, mut progress: impl FnMut(&Si
             break;
         }
     }
+    let end = match &error {
+        None => SeriesEnd::Finished { time_s: sim.time_s() },
+        Some(e) => SeriesEnd::Stopped { time_s: sim.time_s(), step: sim.steps(), message: e.to_string() },
+    };
+    writer.finish(&end)?;
+    series.end = Some(end);
     Ok(RunSummary {
         particles: sim.particle_count(),
         steps: sim.steps() - steps0,

@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mudline::{Scene, SceneError};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -15,19 +16,25 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene: writes DIR/series.csv and VTK snapshots (DIR/*.vtu, DIR/*.pvd).
+    /// Run a scene: writes DIR/series.csv (its last line says whether the run
+    /// finished or where and why it stopped) and VTK snapshots (DIR/*.vtu, DIR/*.pvd).
     Run {
         /// Scene file (TOML).
         scene: PathBuf,
         /// Output directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Override the scene's particle spacing Δd [m].
-        #[arg(long, value_name = "M")]
+        /// Override the scene's particle spacing Δd [m] (the allowed range depends on the domain: at least 4h across, at most 2e8 lattice sites).
+        #[arg(long, value_name = "M", allow_negative_numbers = true)]
         spacing: Option<f64>,
-        /// Override the scene's end time [s].
-        #[arg(long, value_name = "S")]
+        /// Override the scene's end time [s] (> 0).
+        #[arg(long, value_name = "S", allow_negative_numbers = true)]
         end_time: Option<f64>,
+        /// Worker threads, 1 to 1024. Precedence: --threads, then the
+        /// RAYON_NUM_THREADS environment variable (0: all cores), then the
+        /// scene's simulation.threads, then all cores.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+        threads: Option<u64>,
         /// Write no snapshots, whatever the scene says.
         #[arg(long)]
         no_snapshots: bool,
@@ -85,8 +92,9 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, spacing, end_time, no_snapshots, drainage } => {
-            run(&scene, &out, spacing, end_time, !no_snapshots, drainage.map(Into::into))
+        Command::Run { scene, out, spacing, end_time, threads, no_snapshots, drainage } => {
+            let overrides = Overrides { spacing_m: spacing, end_time_s: end_time, threads: threads.map(|t| t as usize), drainage };
+            run(&scene, &out, &overrides, !no_snapshots)
         }
         Command::Verify { quick, out, scenes, case, min_spacing } => verify(quick, &out, scenes, case, min_spacing),
         Command::Iso { scene, to } => iso(&scene, to),
@@ -111,7 +119,7 @@ fn progress_bar(total: u64, template: &str) -> ProgressBar {
 }
 
 /// `--drainage` values.
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, clap::ValueEnum, Debug)]
 enum DrainageArg {
     Coupled,
     Drained,
@@ -128,24 +136,82 @@ impl From<DrainageArg> for mudline::scene::Drainage {
     }
 }
 
-fn run(
-    scene: &Path,
-    out: &Path,
-    spacing: Option<f64>,
-    end_time: Option<f64>,
-    snapshots: bool,
-    drainage: Option<mudline::scene::Drainage>,
-) -> Result<ExitCode, Box<dyn std::error::Error>> {
-    let mut sc = mudline::Scene::from_file(scene)?;
-    if let Some(d) = drainage {
-        sc.set_drainage(d).map_err(|e| e.in_file(scene))?;
+/// The most worker threads a run takes (as `simulation.threads`).
+const MAX_THREADS: u64 = 1024;
+
+/// What the command line sets over the scene file.
+struct Overrides {
+    spacing_m: Option<f64>,
+    end_time_s: Option<f64>,
+    threads: Option<usize>,
+    drainage: Option<DrainageArg>,
+}
+
+/// A command-line value the scene then refuses: the error names the option,
+/// what is wrong and what the scene file had, not the file alone.
+fn override_error(option: &str, value: impl std::fmt::Display, e: SceneError, file: &Path, had: &str) -> String {
+    format!("{option} {value}: {}: {} (the scene file {} has {had})", e.key, e.message, file.display())
+}
+
+/// The thread count and where it came from: --threads, RAYON_NUM_THREADS
+/// (0: all cores, as rayon reads it), the scene's simulation.threads, or all cores.
+fn thread_count(option: Option<usize>, scene: &Scene) -> Result<(usize, &'static str), String> {
+    let all = || std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    if let Some(n) = option {
+        return Ok((n, "--threads"));
     }
-    if let Some(dd) = spacing {
+    if let Some(v) = std::env::var_os("RAYON_NUM_THREADS").filter(|v| !v.is_empty()) {
+        let text = v.to_string_lossy();
+        return match text.trim().parse::<u64>() {
+            Ok(0) => Ok((all(), "RAYON_NUM_THREADS = 0: all cores")),
+            Ok(n) if n <= MAX_THREADS => Ok((n as usize, "RAYON_NUM_THREADS")),
+            _ => Err(format!(
+                "RAYON_NUM_THREADS = `{text}`: must be a whole number of threads from 0 (all cores) to {MAX_THREADS}, or unset"
+            )),
+        };
+    }
+    Ok(match scene.simulation.threads {
+        Some(n) => (n, "simulation.threads"),
+        None => (all(), "all cores"),
+    })
+}
+
+fn run(scene: &Path, out: &Path, o: &Overrides, snapshots: bool) -> Result<ExitCode, Box<dyn std::error::Error>> {
+    let mut sc = Scene::from_file(scene)?;
+    if let Some(d) = o.drainage {
+        let had = match &sc.soil {
+            Some(so) => format!("soil.drainage = {:?}", so.drainage).to_lowercase(),
+            None => "no [soil]".into(),
+        };
+        let name = format!("{d:?}").to_lowercase();
+        sc.set_drainage(d.into()).map_err(|e| override_error("--drainage", name, e, scene, &had))?;
+    }
+    if let Some(dd) = o.spacing_m {
+        let (lo, hi) = sc.spacing_limits_m();
+        let had = format!("simulation.spacing_m = {}", sc.simulation.spacing_m);
+        if !(dd >= lo && dd <= hi) {
+            return Err(format!(
+                "--spacing {dd}: must be in [{lo:.3e}, {hi}] m for this scene's domain (at least 4h = 4 × {} Δd across, \
+                 at most 2e8 lattice sites; the scene file {} has {had})",
+                sc.simulation.smoothing_ratio,
+                scene.display()
+            )
+            .into());
+        }
         sc.simulation.spacing_m = dd;
+        // what else depends on Δd (contact distances at most 2 Δd)
+        sc.validate().map_err(|e| override_error("--spacing", dd, e, scene, &had))?;
     }
-    if let Some(t) = end_time {
+    if let Some(t) = o.end_time_s {
+        if !(t.is_finite() && t > 0.0) {
+            let had = format!("simulation.end_time_s = {}", sc.simulation.end_time_s);
+            return Err(format!("--end-time {t}: must be a finite time > 0 s (the scene file {} has {had})", scene.display()).into());
+        }
         sc.simulation.end_time_s = t;
     }
+    let (threads, threads_from) = thread_count(o.threads, &sc)?;
+    sc.simulation.threads = Some(threads);
+    let report = mudline::scene::build_report(&sc).map_err(|e| e.in_file(scene))?;
     let mut sim = mudline::Simulation::new(sc).map_err(|e| e.in_file(scene))?;
     let t_end = sim.end_time_s();
     // Progress in milliseconds of simulated time; steps/s from the step counter.
@@ -155,7 +221,18 @@ fn run(
     );
     let start = std::time::Instant::now();
     let opts = mudline::output::RunOptions { out_dir: out.to_path_buf(), snapshots };
-    eprintln!("{}: {} particles, writing to {}", scene.display(), sim.particle_count(), out.display());
+    let plural = if sim.threads() == 1 { "" } else { "s" };
+    eprintln!(
+        "{}: {} particles, {} thread{plural} ({threads_from}), writing to {}",
+        scene.display(),
+        sim.particle_count(),
+        sim.threads(),
+        out.display()
+    );
+    eprintln!("{report}");
+    for w in report.warnings() {
+        eprintln!("warning: {w}");
+    }
     let summary = mudline::output::run(&mut sim, &opts, |s| {
         let wall = start.elapsed().as_secs_f64().max(1e-9);
         bar.set_position((s.time_s() * 1e3).round() as u64);
@@ -215,7 +292,7 @@ fn bench(scene: Option<PathBuf>, spacing: Option<f64>, steps: u64, warmup: u64, 
 }
 
 fn iso(scene: &Path, to: f64) -> Result<ExitCode, Box<dyn std::error::Error>> {
-    let sc = mudline::Scene::from_file(scene)?;
+    let sc = Scene::from_file(scene)?;
     if !(to > 0.0 && to <= 5.0) {
         return Err(format!("--to: {to} is outside the allowed range (0, 5]").into());
     }

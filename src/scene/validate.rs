@@ -108,7 +108,20 @@ impl Region {
     }
 }
 
+/// Lattice sites a domain may hold at its spacing (a guard against a typo in
+/// spacing_m, far above what fits in memory).
+const MAX_LATTICE_SITES: f64 = 2.0e8;
+
 impl Scene {
+    /// The spacings Δd the domain allows, [least, greatest] [m]: at most
+    /// [`MAX_LATTICE_SITES`] lattice sites, and at least 4h wide and high
+    /// (h = smoothing_ratio × Δd).
+    pub fn spacing_limits_m(&self) -> (f64, f64) {
+        let d = &self.domain;
+        let (w, h) = (d.x_max_m - d.x_min_m, d.z_max_m - d.z_min_m);
+        ((w * h / MAX_LATTICE_SITES).sqrt(), w.min(h) / (4.0 * self.simulation.smoothing_ratio))
+    }
+
     pub fn validate(&self) -> R {
         let s = &self.simulation;
         positive("simulation.spacing_m", s.spacing_m)?;
@@ -130,18 +143,18 @@ impl Scene {
         if d.x_max_m <= d.x_min_m || d.z_max_m <= d.z_min_m {
             return Err(SceneError::new("domain", "needs x_min_m < x_max_m and z_min_m < z_max_m"));
         }
-        let min_size = 4.0 * self.smoothing_length_m();
-        if d.x_max_m - d.x_min_m < min_size || d.z_max_m - d.z_min_m < min_size {
+        let (dd_min, dd_max) = self.spacing_limits_m();
+        if s.spacing_m > dd_max {
             return Err(SceneError::new(
                 "domain",
-                format!("must be at least 4h = {min_size} m wide and high for spacing_m = {}", s.spacing_m),
+                format!("must be at least 4h = {} m wide and high for spacing_m = {}", 4.0 * self.smoothing_length_m(), s.spacing_m),
             ));
         }
-        let cells = ((d.x_max_m - d.x_min_m) / s.spacing_m) * ((d.z_max_m - d.z_min_m) / s.spacing_m);
-        if cells > 2.0e8 {
+        if s.spacing_m < dd_min {
+            let cells = ((d.x_max_m - d.x_min_m) / s.spacing_m) * ((d.z_max_m - d.z_min_m) / s.spacing_m);
             return Err(SceneError::new(
                 "simulation.spacing_m",
-                format!("= {}: gives {cells:.3e} lattice sites in the domain; at most 2e8", s.spacing_m),
+                format!("= {}: gives {cells:.3e} lattice sites in the domain; at most {MAX_LATTICE_SITES:e}", s.spacing_m),
             ));
         }
         for (k, w) in [("right", d.right), ("bottom", d.bottom), ("top", d.top)] {

@@ -42,7 +42,7 @@ fn stderr(o: &Output) -> String {
 }
 
 /// A dam break of a few steps (200 particles).
-fn short_run<'a>(out: &'a Path) -> Vec<&'a str> {
+fn short_run(out: &Path) -> Vec<&str> {
     vec!["--spacing", "0.1", "--end-time", "0.005", "--no-snapshots", "--out", out.to_str().unwrap()]
 }
 

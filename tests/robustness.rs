@@ -301,13 +301,21 @@ fn water_wall_particles_names_the_key_and_what_it_needs() {
 /// U-tube's choice): a free particle away from the soil weighs ρ̃ Δd_w², 1.23 %
 /// below a pore particle's n ρ̃ Δd² at the same ρ̃, the free lattice holds
 /// (1/ratio)² as many sites per area, and no free site stands closer than
-/// Δd_w/2 to the soil.
+/// half its spacing to the soil. (The lattice is fitted to the regions: where
+/// a region edge does not divide evenly by Δd_w, at x = 1.5 and 2.5 m and
+/// z = 3.35 m here, the free sites' cells are a little narrower or wider than
+/// Δd_w and weigh accordingly.)
 #[test]
 fn free_water_lattice_matches_the_pore_water_mass() {
     let mut scene = common::scene("utube.toml");
     scene.simulation.spacing_m = 0.1;
     let ratio = 2.0 / 3.0;
     scene.water.as_mut().unwrap().free_water_spacing_ratio = Some(ratio);
+    let report = mudline::scene::build_report(&scene).unwrap();
+    let [fx, fz] = report.free_water_lattice.expect("free water has its own lattice");
+    let spacing = |pieces: &[mudline::scene::AxisPiece], v: f64| {
+        pieces.iter().find(|p| v >= p.from_m && v < p.to_m).expect("a site inside the domain").spacing_m
+    };
     let sim = Simulation::new(scene.clone()).unwrap();
     let w = sim.state.water.as_ref().unwrap();
     let n0 = scene.soil.as_ref().unwrap().porosity;
@@ -322,10 +330,11 @@ fn free_water_lattice_matches_the_pore_water_mass() {
             assert!((v / (n0 * dd * dd) - 1.0).abs() < 1e-9 || w.porosity[a] > n0 + 1e-6, "pore particle {a}: {v}");
         } else {
             free += 1;
+            let (cx, cz) = (spacing(&fx, w.x[a]), spacing(&fz, w.z[a]));
             let gap = (1.5 - w.x[a]).max(w.x[a] - 2.5).max(w.z[a] - 1.0);
-            assert!(gap >= 0.5 * dw - 1e-9, "free site {a} at ({}, {}) is {gap} m from the soil", w.x[a], w.z[a]);
+            assert!(gap >= 0.5 * cx.min(cz) - 1e-9, "free site {a} at ({}, {}) is {gap} m from the soil", w.x[a], w.z[a]);
             // the ratio's mass error against the pore particles, plus the n_a < 1 blend at the faces
-            assert!(v <= dw * dw * (1.0 + 1e-9), "free particle {a}: {v} > Δd_w²");
+            assert!(v <= cx * cz * (1.0 + 1e-9), "free particle {a}: {v} > its cell {cx} × {cz} m²");
         }
     }
     assert_eq!(pore, 100, "pore sites: the soil's 10 × 10 lattice");
@@ -339,7 +348,8 @@ fn free_water_lattice_matches_the_pore_water_mass() {
     for a in (0..w.len()).filter(|&a| w.porosity[a] == 1.0) {
         let rho_i = w.rho[a] / w.porosity[a];
         let ratio = w.mass[a] / (n0 * rho_i * dd * dd);
-        assert!((ratio - expected_ratio).abs() < 1e-9, "free particle {a}: mass ratio {ratio} against {expected_ratio}");
+        let cell_ratio = spacing(&fx, w.x[a]) * spacing(&fz, w.z[a]) / (n0 * dd * dd);
+        assert!((ratio - cell_ratio).abs() < 1e-9, "free particle {a}: mass ratio {ratio} against its cell's {cell_ratio}");
         far += 1;
     }
     assert!(far > free / 2, "only {far} of {free} free particles have no soil in reach");

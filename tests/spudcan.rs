@@ -403,7 +403,6 @@ fn clay_load_control_settles_on_the_velocity_curve() {
 
 /// Resistance and excess pore pressure below the base (means over d/D ± 0.02).
 #[test]
-#[ignore = "misses target: excess pore pressure below the base at d/D 0.8 is 240 kPa at 0.2 m/s against 285 kPa at 0.5 m/s (−15.5 %, tol 10 %); resistance −5.0 % / −0.7 %, u +2.3 % at d/D 0.4"]
 fn clay_is_rate_independent() {
     let fast = &clay_run().curve;
     let mut scene = clay();

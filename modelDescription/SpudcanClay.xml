@@ -161,11 +161,11 @@
       <Real unit="Pa"/>
     </ScalarVariable>
     <!-- 26 -->
-    <ScalarVariable name="pore_pressure_base" valueReference="34" description="Pore water pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pore_pressure_base" valueReference="34" description="Pore water pressure (gauge) one particle spacing below the spudcan tip: in drained and undrained soil the still water&apos;s pressure plus the soil&apos;s excess there (Shepard mean over the soil particles within the kernel support); in the coupled model the Shepard mean over the water particles there; with neither near, the still water&apos;s hydrostatic pressure. Always finite" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
     <!-- 27 -->
-    <ScalarVariable name="excess_pore_pressure_base" valueReference="35" description="Excess (above hydrostatic) pore pressure one particle spacing below the spudcan tip" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="excess_pore_pressure_base" valueReference="35" description="Excess (above hydrostatic) pore pressure one particle spacing below the spudcan tip (pore_pressure_base less the still water&apos;s pressure there; 0 in drained soil and where no soil or water is near)" causality="output" variability="continuous" initial="calculated">
       <Real unit="Pa"/>
     </ScalarVariable>
     <!-- 28 -->

@@ -313,6 +313,8 @@ impl Simulation {
             .map_err(|e| SceneError::new("simulation.threads", format!("cannot start the thread pool: {e}")))?;
 
         let init = crate::scene::build_particles(&scene)?;
+        // the top of the soil as built (the lattice is fitted to the regions)
+        let mudline_m = init.report.mudline_m;
         let bodies = build_bodies(&scene)?;
         let mut work = Work::default();
         if init.water.is_some() {
@@ -335,10 +337,6 @@ impl Simulation {
             left_domain: [(0, 0.0); 2],
             nbr: NeighbourState::default(),
         };
-        let mudline_m = state
-            .soil
-            .as_ref()
-            .map(|s| s.z.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 0.5 * dd);
         let mut sim = Simulation { scene, cfg, mudline_m, state, timers: StageTimers::default(), work, pool: Arc::new(pool), checked: false };
         sim.initialise_water().map_err(|e| SceneError::new("scene", e.message))?;
         Ok(sim)

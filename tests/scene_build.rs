@@ -81,6 +81,9 @@ fn a_coarse_spacing_keeps_the_mudline_where_the_scene_says() {
     // it was 6 m: three rows of 2 m in 7 m of sand
     let mudline = rep.mudline_m.unwrap();
     assert!((mudline - 7.0).abs() <= 1e-12, "mudline {mudline} m, the scene says 7 m");
+    // the simulation measures penetration from the same mudline (it took the top row + Δd/2: 7.125 m)
+    let sim_mudline = mudline::Simulation::new(scene.clone()).unwrap().mudline_m.unwrap();
+    assert!((sim_mudline - 7.0).abs() <= 1e-12, "the simulation's mudline {sim_mudline} m");
     let so = p.soil.as_ref().unwrap();
     let dz = rep.soil_regions[0].spacing_z_m;
     assert!((max(&so.z) + 0.5 * dz[1] - 7.0).abs() <= 1e-12 && (min(&so.z) - 0.5 * dz[0]).abs() <= 1e-12, "rows {:?} at {dz:?}", so.z);

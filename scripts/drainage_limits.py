@@ -13,7 +13,6 @@ with M the skeleton's constrained modulus at depth D/2 below the mudline.
 """
 
 import argparse
-import csv
 import pathlib
 import re
 import subprocess
@@ -21,6 +20,9 @@ import sys
 import tempfile
 import time
 import tomllib
+
+from spudcan_report import read_series
+from spudcan_runs import mean_at
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MUDLINE = ROOT / "target" / "release" / "mudline"
@@ -49,18 +51,9 @@ def run(name, model, spacing, out_root, end_s=None):
     if p.returncode != 0:
         sys.exit(f"{name}: mudline run failed:\n{p.stdout}\n{p.stderr}")
     m = re.search(r"(\d+) particles, (\d+) steps", p.stdout + p.stderr)
-    with open(out / "series.csv") as f:
-        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
-    head = [h.split(" [")[0] for h in rows[0]]
-    data = [[float(x) for x in r] for r in rows[1:]]
-    col = {h: [r[i] for r in data] for i, h in enumerate(head)}
+    col = read_series(out / "series.csv")
     print(f"{name}: {m.group(1) if m else '?'} particles, {wall:.0f} s wall", flush=True)
     return {"series": col, "particles": int(m.group(1)) if m else 0, "wall_s": wall}
-
-
-def mean_at(r, what, dd):
-    v = [x for x, d in zip(r["series"][what], r["series"]["penetration_over_diameter"]) if abs(d - dd) <= 0.02]
-    return sum(v) / len(v) if v else float("nan")
 
 
 def consolidation_number(scene, k):
@@ -104,11 +97,11 @@ def main():
     lines += ["## Sand: coupled over k against drained", "",
               "| model | k [m/s] | V | " + " | ".join(f"R at d/D {d} [kPa]" for d in dds) + " | particles | wall [s] |",
               "| --- | --- | --- | " + " | ".join("---" for _ in dds) + " | --- | --- |"]
-    ref = [mean_at(drained, "resistance", d) for d in dds]
+    ref = [mean_at(drained["series"], "resistance", d) for d in dds]
     lines.append("| drained | – | – | " + " | ".join(f"{r / 1e3:.0f}" for r in ref) + f" | {drained['particles']} | {drained['wall_s']:.0f} |")
     for k in [float(x) for x in args.sand_k.split(",")]:
         r = run(f"sand_coupled_k{k:g}", variant(sand_src, "coupled", k), args.spacing, tmp, sand_end)
-        vals = [mean_at(r, "resistance", d) for d in dds]
+        vals = [mean_at(r["series"], "resistance", d) for d in dds]
         cells = " | ".join(f"{v / 1e3:.0f} ({100 * (v / a - 1):+.0f} %)" for v, a in zip(vals, ref))
         lines.append(f"| coupled | {k:g} | {consolidation_number(sand, k):.2g} | {cells} | {r['particles']} | {r['wall_s']:.0f} |")
 
@@ -119,7 +112,7 @@ def main():
               "| quantity | d/D | undrained | coupled | coupled / undrained |", "| --- | --- | --- | --- | --- |"]
     for what, label in [("resistance", "resistance [kPa]"), ("excess_pore_pressure_base", "excess pore pressure below the base [kPa]")]:
         for d in [0.4, 0.8]:
-            a, b = mean_at(und, what, d), mean_at(cou, what, d)
+            a, b = mean_at(und["series"], what, d), mean_at(cou["series"], what, d)
             lines.append(f"| {label} | {d} | {a / 1e3:.0f} | {b / 1e3:.0f} | {b / a:.2f} |")
     lines += ["", f"Wall time: undrained {und['wall_s']:.0f} s ({und['particles']} particles), coupled "
               f"{cou['wall_s']:.0f} s ({cou['particles']} particles).", ""]

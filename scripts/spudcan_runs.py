@@ -11,13 +11,14 @@ with only the spacing, the speed or the velocity table changed.
 """
 
 import argparse
-import csv
 import pathlib
 import re
 import subprocess
 import sys
 import tempfile
 import time
+
+from spudcan_report import read_series, summary
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MUDLINE = ROOT / "target" / "release" / "mudline"
@@ -57,14 +58,6 @@ def run(tmp, name, text, spacing):
     return out
 
 
-def series(out):
-    with open(out / "series.csv") as f:
-        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
-    head = [h.split(" [")[0] for h in rows[0]]
-    data = [[float(x) for x in r] for r in rows[1:]]
-    return {h: [r[i] for r in data] for i, h in enumerate(head)}
-
-
 def mean_at(s, what, dd, half=0.02):
     v = [x for x, d in zip(s[what], s["penetration_over_diameter"]) if abs(d - dd) <= half]
     return sum(v) / len(v) if v else float("nan")
@@ -73,11 +66,6 @@ def mean_at(s, what, dd, half=0.02):
 def at_time(s, what, t):
     k = min(range(len(s["time"])), key=lambda i: abs(s["time"][i] - t))
     return s[what][k]
-
-
-def wall(log):
-    m = re.search(r"(\d+) particles, (\d+) steps, ([\d.]+) s wall", log.read_text())
-    return (int(m.group(1)), int(m.group(2)), float(m.group(3))) if m else (0, 0, float("nan"))
 
 
 def main():
@@ -114,13 +102,13 @@ def main():
                + (" | " + " | ".join(f"u at d/D {c} [kPa]" for c in checks) if kind == "clay" else "") + " |",
                "|" + " --- |" * (5 + len(checks) * (2 if kind == "clay" else 1))]
         for label, dd, o in [(f"{v} m/s", dd, runs[dd]) for dd in spacings] + [(f"{slow} m/s", mid, slow_out)]:
-            s = series(o)
-            n, steps, w = wall(pathlib.Path(str(o) + ".log"))
+            s = read_series(o / "series.csv")
+            n, steps, w = summary(pathlib.Path(str(o) + ".log"))
             cells = [f"{mean_at(s, 'resistance', c) / 1e3:.0f}" for c in checks]
             if kind == "clay":
                 cells += [f"{mean_at(s, 'excess_pore_pressure_base', c) / 1e3:.0f}" for c in checks]
             md.append(f"| {label} | {dd} | {n} | {steps} | {w:.0f} | " + " | ".join(cells) + " |")
-        h = series(hold_out)
+        h = read_series(hold_out / "series.csv")
         t_rest = t_stop + 1.0
         r0, r1, r10 = (at_time(h, "resistance", t) for t in (t_rest, t_rest + 1.0, t_rest + 10.0))
         u0, u10 = (at_time(h, "excess_pore_pressure_base", t) for t in (t_rest, t_rest + 10.0))

@@ -1275,7 +1275,9 @@ impl Simulation {
     fn check_bodies_in_domain(&self, time_s: f64) -> Result<(), StepError> {
         let d = &self.scene.domain;
         for b in self.state.bodies.iter().filter(|b| !matches!(b.motion, Motion::Fixed)) {
-            let [x0, z0, x1, z1] = b.current_shape().bbox;
+            // (the shape's box moved with the body: no polygon copy per step)
+            let ([x0, z0, x1, z1], [dx, dz]) = (b.shape.bbox, b.offset_m);
+            let (x0, z0, x1, z1) = (x0 + dx, z0 + dz, x1 + dx, z1 + dz);
             let side = if z0 > d.z_max_m {
                 Some(format!("through the top: its lowest point is at z = {z0:.3} m, above z_max = {} m", d.z_max_m))
             } else if z1 < d.z_min_m {

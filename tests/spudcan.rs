@@ -386,7 +386,7 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 
 /// Under the curve's force at d/D 0.3 for 30 s.
 #[test]
-#[ignore = "misses target: still creeping 3.3e-2 m/s (tol 5e-3) over the last 5 s of 30, at d = 4.30 m against the curve's 3.75 m (within 0.05 D); the 0.2 m/s curve is 5 % weaker at d/D 0.4"]
+#[ignore = "misses target: still creeping 1.24e-2 m/s (tol 5e-3) over the last 5 s of 30, at d = 4.13 m against the curve's 3.75 m (within 0.05 D)"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();
     let d = diameter(&scene);

@@ -50,13 +50,13 @@ pub fn run(opts: &BenchOptions, mut log: impl FnMut(&str)) -> Result<Vec<BenchRo
         for _ in 0..opts.warmup {
             sim.step(None).map_err(|e| e.to_string())?;
         }
-        sim.timers = Default::default();
+        sim.reset_timers();
         let t0 = Instant::now();
         for _ in 0..opts.steps {
             sim.step(None).map_err(|e| e.to_string())?;
         }
         let wall_s = t0.elapsed().as_secs_f64();
-        let t = &sim.timers;
+        let t = sim.timers();
         let total = t.total_s().max(1e-12);
         let stages = vec![
             ("sort+lists", t.sort_s / total),

@@ -10,7 +10,7 @@ use crate::sim::Simulation;
 
 /// Unit of a probe's value.
 pub fn unit(sim: &Simulation, kind: &ProbeKind) -> &'static str {
-    let plane = sim.cfg.geometry == Geometry::PlaneStrain;
+    let plane = sim.cfg().geometry == Geometry::PlaneStrain;
     match kind {
         ProbeKind::PorePressure { .. }
         | ProbeKind::ExcessPorePressure { .. }
@@ -41,30 +41,30 @@ pub fn unit(sim: &Simulation, kind: &ProbeKind) -> &'static str {
 
 /// `name [unit]` of every probe, in scene order.
 pub fn headers(sim: &Simulation) -> Vec<String> {
-    sim.scene.probes.iter().map(|p| format!("{} [{}]", p.name, unit(sim, &p.kind))).collect()
+    sim.scene().probes.iter().map(|p| format!("{} [{}]", p.name, unit(sim, &p.kind))).collect()
 }
 
 /// Current values of every probe, in scene order.
 pub fn values(sim: &Simulation) -> Vec<f64> {
-    sim.scene.probes.iter().map(|p| value(sim, &p.kind)).collect()
+    sim.scene().probes.iter().map(|p| value(sim, &p.kind)).collect()
 }
 
 /// Hydrostatic pressure of still water at elevation z [Pa], for the model's
 /// compressible water (Tait), from `water.reference_level_m`.
 pub fn hydrostatic_pa(sim: &Simulation, z: f64) -> f64 {
-    match &sim.cfg.water {
-        Some(wp) => crate::scene::hydrostatic_pressure(wp.tait.rho0, wp.tait.c0, sim.cfg.gravity, (wp.reference_level - z).max(0.0)),
+    match sim.water_params() {
+        Some(wp) => crate::scene::hydrostatic_pressure(wp.tait.rho0, wp.tait.c0, sim.cfg().gravity, (wp.reference_level - z).max(0.0)),
         None => 0.0,
     }
 }
 
 /// Shepard interpolation of a water quantity at (x, z).
 pub fn water_at(sim: &Simulation, x: f64, z: f64, f: impl Fn(usize) -> f64) -> f64 {
-    let (Some(w), Some(pts)) = (&sim.state.water, sim.water_points()) else { return f64::NAN };
+    let (Some(w), Some(pts)) = (sim.water(), sim.water_points()) else { return f64::NAN };
     if pts.pts.len() != w.len() {
         return f64::NAN;
     }
-    let k = sim.cfg.kernel;
+    let k = sim.cfg().kernel;
     let (mut num, mut den) = (0.0, 0.0);
     ctx(sim).for_neighbours(pts, x, z, |a, p, _, _, r2| {
         let wgt = p.area * k.w(r2.sqrt());
@@ -80,11 +80,11 @@ pub fn water_at(sim: &Simulation, x: f64, z: f64, f: impl Fn(usize) -> f64) -> f
 
 /// Shepard interpolation of a soil quantity at (x, z).
 pub fn soil_at(sim: &Simulation, x: f64, z: f64, f: impl Fn(usize) -> f64) -> f64 {
-    let (Some(s), Some(pts)) = (&sim.state.soil, sim.soil_points()) else { return f64::NAN };
+    let (Some(s), Some(pts)) = (sim.soil(), sim.soil_points()) else { return f64::NAN };
     if pts.pts.len() != s.len() {
         return f64::NAN;
     }
-    let k = sim.cfg.kernel;
+    let k = sim.cfg().kernel;
     let (mut num, mut den) = (0.0, 0.0);
     ctx(sim).for_neighbours(pts, x, z, |i, p, _, _, r2| {
         let wgt = p.area * k.w(r2.sqrt());
@@ -99,18 +99,18 @@ pub fn soil_at(sim: &Simulation, x: f64, z: f64, f: impl Fn(usize) -> f64) -> f6
 }
 
 fn ctx(sim: &Simulation) -> crate::physics::points::Ctx<'_> {
-    sim.cfg.ctx()
+    sim.cfg().ctx()
 }
 
 /// Spacing of free water (the surface probes' half-particle offset) [m].
 fn free_water_spacing(sim: &Simulation) -> f64 {
-    sim.cfg.spacing_m * sim.scene.water.as_ref().and_then(|w| w.free_water_spacing_ratio).unwrap_or(1.0)
+    sim.cfg().spacing_m * sim.scene().water.as_ref().and_then(|w| w.free_water_spacing_ratio).unwrap_or(1.0)
 }
 
 /// Elevation of the water surface in the column |x_a − x| < Δd [m].
 pub fn surface_level(sim: &Simulation, x: f64) -> f64 {
-    let Some(w) = &sim.state.water else { return f64::NAN };
-    let dd = sim.cfg.spacing_m;
+    let Some(w) = sim.water() else { return f64::NAN };
+    let dd = sim.cfg().spacing_m;
     let top = (0..w.len()).filter(|&a| (w.x[a] - x).abs() < dd).map(|a| w.z[a]).fold(f64::NEG_INFINITY, f64::max);
     if top.is_finite() {
         top + 0.5 * free_water_spacing(sim)
@@ -122,10 +122,10 @@ pub fn surface_level(sim: &Simulation, x: f64) -> f64 {
 /// Largest excess pore pressure over all water particles and, in undrained
 /// soil, over the soil particles [Pa].
 pub fn max_excess_pore_pressure(sim: &Simulation) -> f64 {
-    let water = sim.state.water.as_ref().map(|w| (0..w.len()).map(|a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).fold(f64::NEG_INFINITY, f64::max));
+    let water = sim.water().map(|w| (0..w.len()).map(|a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).fold(f64::NEG_INFINITY, f64::max));
     // drained soil has no excess pore pressure: its maximum is 0
-    let drained = sim.cfg.soil.as_ref().is_some_and(|sp| sp.drainage == crate::scene::Drainage::Drained);
-    let soil = sim.state.soil.as_ref().map(|s| s.excess_pore_pressure.iter().cloned().fold(if drained { 0.0 } else { f64::NEG_INFINITY }, f64::max));
+    let drained = sim.soil_params().is_some_and(|sp| sp.drainage == crate::scene::Drainage::Drained);
+    let soil = sim.soil().map(|s| s.excess_pore_pressure.iter().cloned().fold(if drained { 0.0 } else { f64::NEG_INFINITY }, f64::max));
     match (water, soil) {
         (Some(w), Some(s)) if s.is_finite() => w.max(s),
         (_, Some(s)) if s.is_finite() => s,
@@ -142,7 +142,7 @@ pub fn max_excess_pore_pressure(sim: &Simulation) -> f64 {
 /// is always finite in a scene with water.
 pub fn pore_pressure_at(sim: &Simulation, x: f64, z: f64) -> (f64, f64) {
     let hyd = hydrostatic_pa(sim, z);
-    if let (Some(sp), Some(s)) = (&sim.cfg.soil, &sim.state.soil) {
+    if let (Some(sp), Some(s)) = (sim.soil_params(), sim.soil()) {
         if sp.drainage.single_phase() {
             let pe = if s.excess_pore_pressure.is_empty() { soil_at(sim, x, z, |_| 0.0) } else { soil_at(sim, x, z, |i| s.excess_pore_pressure[i]) };
             if pe.is_finite() {
@@ -150,13 +150,13 @@ pub fn pore_pressure_at(sim: &Simulation, x: f64, z: f64) -> (f64, f64) {
             }
         }
     }
-    if let Some(w) = &sim.state.water {
+    if let Some(w) = sim.water() {
         let p = water_at(sim, x, z, |a| w.pressure[a]);
         if p.is_finite() {
             return (p, water_at(sim, x, z, |a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])));
         }
     }
-    if sim.cfg.water.is_some() {
+    if sim.water_params().is_some() {
         (hyd, 0.0)
     } else {
         (f64::NAN, f64::NAN)
@@ -164,7 +164,7 @@ pub fn pore_pressure_at(sim: &Simulation, x: f64, z: f64) -> (f64, f64) {
 }
 
 fn stress_measure(sim: &Simulation, i: usize, m: StressMeasure) -> f64 {
-    let s = sim.state.soil.as_ref().expect("soil");
+    let s = sim.soil().expect("soil");
     let sig = [s.sxx[i], s.szz[i], s.sxz[i], s.shh[i]];
     match m {
         StressMeasure::Xx => sig[0],
@@ -178,11 +178,11 @@ fn stress_measure(sim: &Simulation, i: usize, m: StressMeasure) -> f64 {
 
 /// The spudcan quantities of a body (issue 3's outputs).
 pub fn spudcan(sim: &Simulation, body: usize, q: SpudcanQuantity) -> f64 {
-    let b = &sim.state.bodies[body];
+    let b = &sim.bodies()[body];
     let Some(dims) = b.spudcan else { return f64::NAN };
     let tip = dims.tip_z0_m + b.offset_m[1];
-    let mudline = sim.mudline_m.unwrap_or(f64::NAN);
-    let dd = sim.cfg.spacing_m;
+    let mudline = sim.mudline_m().unwrap_or(f64::NAN);
+    let dd = sim.cfg().spacing_m;
     let base = (0.5 * dd, tip - dd);
     match q {
         SpudcanQuantity::TipDepth => mudline - tip,
@@ -197,39 +197,39 @@ pub fn spudcan(sim: &Simulation, body: usize, q: SpudcanQuantity) -> f64 {
 }
 
 pub fn value(sim: &Simulation, kind: &ProbeKind) -> f64 {
-    let body_index = |name: &str| sim.state.bodies.iter().position(|b| b.name == name);
+    let body_index = |name: &str| sim.bodies().iter().position(|b| b.name == name);
     match kind {
         ProbeKind::PorePressure { x_m, z_m } => pore_pressure_at(sim, *x_m, *z_m).0,
         ProbeKind::ExcessPorePressure { x_m, z_m } => pore_pressure_at(sim, *x_m, *z_m).1,
         ProbeKind::EffectiveStress { x_m, z_m, measure } => soil_at(sim, *x_m, *z_m, |i| stress_measure(sim, i, *measure)),
         ProbeKind::Velocity { x_m, z_m, phase, component } => match phase {
             Phase::Water => {
-                let w = sim.state.water.as_ref().expect("water");
+                let w = sim.water().expect("water");
                 water_at(sim, *x_m, *z_m, |a| if *component == Component::X { w.vx[a] } else { w.vz[a] })
             }
             Phase::Soil => {
-                let s = sim.state.soil.as_ref().expect("soil");
+                let s = sim.soil().expect("soil");
                 soil_at(sim, *x_m, *z_m, |i| if *component == Component::X { s.vx[i] } else { s.vz[i] })
             }
         },
         ProbeKind::FreeSurfaceLevel { x_m } => surface_level(sim, *x_m),
         ProbeKind::LevelDifference { x_left_m, x_right_m } => surface_level(sim, *x_left_m) - surface_level(sim, *x_right_m),
         ProbeKind::FrontPosition { below_z_m } => {
-            let Some(w) = &sim.state.water else { return f64::NAN };
+            let Some(w) = sim.water() else { return f64::NAN };
             let zmax = below_z_m.unwrap_or(f64::INFINITY);
             let front = (0..w.len()).filter(|&a| w.z[a] < zmax).map(|a| w.x[a]).fold(f64::NEG_INFINITY, f64::max);
             front + 0.5 * free_water_spacing(sim)
         }
         ProbeKind::BodyForce { body, component } => match body_index(body) {
-            Some(b) => sim.state.bodies[b].mean_force_n()[if *component == Component::X { 0 } else { 1 }],
+            Some(b) => sim.bodies()[b].mean_force_n()[if *component == Component::X { 0 } else { 1 }],
             None => f64::NAN,
         },
         ProbeKind::BodyStress { body } => match body_index(body) {
-            Some(b) => sim.state.bodies[b].mean_force_n()[1] / sim.state.bodies[b].projected_area_m2,
+            Some(b) => sim.bodies()[b].mean_force_n()[1] / sim.bodies()[b].projected_area_m2,
             None => f64::NAN,
         },
         ProbeKind::BodyDisplacement { body } => match body_index(body) {
-            Some(b) => sim.state.bodies[b].offset_m[1],
+            Some(b) => sim.bodies()[b].offset_m[1],
             None => f64::NAN,
         },
         ProbeKind::Spudcan { body, quantity } => match body_index(body) {

@@ -54,17 +54,17 @@ fn box_at(z_bottom_m: f64, spacing_m: f64) -> BoxForces {
     let (mut f, mut t) = ([0.0; 2], 0.0);
     while sim.time_s() < 1.5 {
         let dt = sim.step(None).unwrap();
-        let b = &sim.state.bodies[0];
+        let b = &sim.bodies()[0];
         f[0] += b.force_water_n[0] * dt;
         f[1] += b.force_water_n[1] * dt;
         t += dt;
     }
-    let wp = sim.cfg.water.unwrap();
+    let wp = sim.water_params().unwrap();
     let g = scene.simulation.gravity_m_s2;
     let p_hyd = |z: f64| mudline::scene::hydrostatic_pressure(wp.tait.rho0, wp.tait.c0, g, (wp.reference_level - z).max(0.0));
-    let ctx = sim.cfg.ctx();
-    let share = mudline::structures::buried_faces::mixture_share(&ctx, sim.water_points().unwrap(), &sim.state.water.as_ref().unwrap().mixture);
-    let hydrostatic = mudline::structures::buried_faces::hydrostatic_face_force(&ctx, &sim.state.bodies[0].current_shape(), p_hyd, share);
+    let ctx = sim.cfg().ctx();
+    let share = mudline::structures::buried_faces::mixture_share(&ctx, sim.water_points().unwrap(), &sim.water().unwrap().mixture);
+    let hydrostatic = mudline::structures::buried_faces::hydrostatic_face_force(&ctx, &sim.bodies()[0].current_shape(), p_hyd, share);
     let buoyancy = wp.tait.rho0 * g * (x1 - x0) * (z1 - z0);
     BoxForces { water: [f[0] / t, f[1] / t], hydrostatic, buoyancy }
 }

@@ -117,7 +117,7 @@ z_m = [-1.0, {ztop}]
 fn randomised(phases: Phases, axisymmetric: bool, permeability: f64, seed: u64) -> Simulation {
     let scene = Scene::from_toml(&scene_text(phases, axisymmetric, permeability)).unwrap();
     let mut sim = Simulation::new(scene).unwrap();
-    let dd = sim.cfg.spacing_m;
+    let dd = sim.cfg().spacing_m;
     let mut rng = Lcg(seed);
     let mut st = sim.save_state();
     if let Some(w) = &mut st.water {
@@ -160,21 +160,21 @@ fn water_pass(sim: &Simulation, water: &PointSet<WaterPoint>, soil: Option<(&Poi
     let n = water.pts.len();
     let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut bf, mut bo) = (vec![[0.0; 2]; n], vec![0u32; n]);
-    let ctx = sim.cfg.ctx();
-    let wp = sim.cfg.water.as_ref().unwrap();
+    let ctx = sim.cfg().ctx();
+    let wp = sim.water_params().unwrap();
     let ghost = sim.water_ghosts().unwrap();
     let nb = sim.neighbour_lists();
-    water_forces(&ctx, wp, water, ghost, soil, &sim.cfg.walls.mirrors, &mut ax, &mut az, &mut drag, &mut bf, &mut bo, &nb.ww, soil.map(|_| &nb.ws), Some(&mut Default::default()));
+    water_forces(&ctx, wp, water, ghost, soil, &sim.cfg().walls.mirrors, &mut ax, &mut az, &mut drag, &mut bf, &mut bo, &nb.ww, soil.map(|_| &nb.ws), Some(&mut Default::default()));
     Acc { ax, az, drag }
 }
 
 fn soil_pass(sim: &Simulation, soil: &PointSet<SoilPoint>, water: Option<(&PointSet<WaterPoint>, &PointSet<WaterPoint>)>) -> Acc {
     let n = soil.pts.len();
     let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let ctx = sim.cfg.ctx();
-    let sp = sim.cfg.soil.as_ref().unwrap();
+    let ctx = sim.cfg().ctx();
+    let sp = sim.soil_params().unwrap();
     let ghost = sim.soil_ghosts().unwrap();
-    let shh = &sim.state.soil.as_ref().unwrap().shh;
+    let shh = &sim.soil().unwrap().shh;
     let nb = sim.neighbour_lists();
     soil_forces(&ctx, sp, soil, ghost, water, shh, &[], &mut ax, &mut az, &mut drag, &nb.ss, water.map(|_| &nb.sw));
     Acc { ax, az, drag }
@@ -230,7 +230,7 @@ fn water_water(axisymmetric: bool) {
     assert!(pts.pts.iter().all(|p| p.ph == 0.0 && p.chi == 0.0), "free water has no hydrostatic background");
     assert!(pts.pts.iter().any(|p| p.p < 0.0) && pts.pts.iter().any(|p| p.ap > 0.0), "artificial pressure must be active");
     let acc = water_pass(&sim, pts, None);
-    let g = sim.cfg.gravity;
+    let g = sim.cfg().gravity;
     // r–z: the x component carries the hoop term p/(ρ r), not a pair term
     check("water–water", momentum_rate(&masses_w(pts), &acc, g), !axisymmetric);
 }
@@ -252,7 +252,7 @@ fn soil_soil(axisymmetric: bool) {
     let pts = sim.soil_points().unwrap();
     let acc = soil_pass(&sim, pts, None);
     // r–z: the x component carries the hoop term −σ'θθ/(ρ r)
-    check("soil–soil", momentum_rate(&masses_s(pts), &acc, sim.cfg.gravity), !axisymmetric);
+    check("soil–soil", momentum_rate(&masses_s(pts), &acc, sim.cfg().gravity), !axisymmetric);
 }
 
 #[test]
@@ -283,14 +283,14 @@ fn coupling_only(axisymmetric: bool) {
     assert!(w.pts.iter().filter(|p| p.n < 1.0).count() > 100, "water inside the soil");
     let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
     let aw = water_pass(&sim, &w, Some((&s, sg)));
-    let mut shh = sim.state.soil.as_ref().unwrap().shh.clone();
+    let mut shh = sim.soil().unwrap().shh.clone();
     shh.iter_mut().for_each(|v| *v = 0.0);
     let n = s.pts.len();
     let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let nb = sim.neighbour_lists();
-    soil_forces(&sim.cfg.ctx(), sim.cfg.soil.as_ref().unwrap(), &s, sg, Some((&w, wg)), &shh, &[], &mut ax, &mut az, &mut drag, &nb.ss, Some(&nb.sw));
+    soil_forces(&sim.cfg().ctx(), sim.soil_params().unwrap(), &s, sg, Some((&w, wg)), &shh, &[], &mut ax, &mut az, &mut drag, &nb.ss, Some(&nb.sw));
     let as_ = Acc { ax, az, drag };
-    let g = sim.cfg.gravity;
+    let g = sim.cfg().gravity;
     let (wx, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);
     let (sx, sz, sa) = momentum_rate(&masses_s(&s), &as_, g);
     // the soil's side must be non-trivial for the test to mean anything
@@ -320,7 +320,7 @@ fn all_pairs_in_mixture(axisymmetric: bool) {
     let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());
     let aw = water_pass(&sim, &w, Some((s, sg)));
     let as_ = soil_pass(&sim, s, Some((&w, wg)));
-    let g = sim.cfg.gravity;
+    let g = sim.cfg().gravity;
     let (wx, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);
     let (sx, sz, sa) = momentum_rate(&masses_s(s), &as_, g);
     check("all pair forces in a mixture (p̂ = 0)", (wx + sx, wz + sz, wa + sa), !axisymmetric);
@@ -377,16 +377,16 @@ fn drag_form(axisymmetric: bool, permeability: f64, form: mudline::scene::DragVe
     let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
     let nb = sim.neighbour_lists();
     let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
-    soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+    soil_motion_at_particles(s, w, &v, &sim.cfg().ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
     let mut ww = vec![[0.0; 2]; w.pts.len()];
-    water_motion_at_particles(w, &v, &sim.cfg.ctx().kernel, &nb.ww, &mut ww);
+    water_motion_at_particles(w, &v, &sim.cfg().ctx().kernel, &nb.ww, &mut ww);
     let rel = match form {
         mudline::scene::DragVelocity::Particle => Relative::Raw,
         mudline::scene::DragVelocity::Corrected => Relative::Corrected { at_soil: &rs[..], at_water: &rw[..] },
         mudline::scene::DragVelocity::WaterSlip => Relative::WaterSlip { at_water: &rw[..] },
         mudline::scene::DragVelocity::Smoothed => Relative::Smoothed { at_water: &rw[..], water_at_water: &ww[..] },
     };
-    drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
+    drag_kick(&sim.cfg().ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
     let (mut px, mut pz, mut abs) = (0.0, 0.0, 0.0);
     for (k, p) in s.pts.iter().enumerate() {
         px += p.m * ds0[k];
@@ -435,7 +435,7 @@ fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
     let (w, s, aw, as_) = both_passes(&sim);
     let tau = 1e-3;
     let nb = sim.neighbour_lists();
-    let ctx = sim.cfg.ctx();
+    let ctx = sim.cfg().ctx();
     let mut rng = Lcg(11);
     let (svx, svz): (Vec<f64>, Vec<f64>) = (0..s.pts.len()).map(|_| (rng.sym(1.0), rng.sym(1.0))).unzip();
     let (zx, zz) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
@@ -472,7 +472,7 @@ fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
 fn smoothed_drag_sees_a_water_particles_own_slip_only_through_the_water_mean() {
     let sim = randomised(Phases::Both, false, 2e-7, 53);
     let (w, s, aw, as_) = both_passes(&sim);
-    let (tau, nb, ctx) = (1e-3, sim.neighbour_lists(), sim.cfg.ctx());
+    let (tau, nb, ctx) = (1e-3, sim.neighbour_lists(), sim.cfg().ctx());
     let kernel = ctx.kernel;
     // a water particle with drag, the one nearest the soil's centroid
     let (cx, cz) = (s.pts.iter().map(|p| p.x).sum::<f64>() / s.pts.len() as f64, s.pts.iter().map(|p| p.z).sum::<f64>() / s.pts.len() as f64);
@@ -551,7 +551,7 @@ fn refined_stiff_drag_conserves_momentum_and_solves_backward_euler() {
         let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
         let nb = sim.neighbour_lists();
-        let ctx = sim.cfg.ctx();
+        let ctx = sim.cfg().ctx();
         drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::Raw);
         let tol = 1e-6;
         let mut refine = DragRefine::default();
@@ -638,7 +638,7 @@ table = [[0.0, 0.3, -0.2]]
 "#;
     let mut sim = Simulation::new(Scene::from_toml(&text).unwrap()).unwrap();
     // push particles towards the body so many start within the contact distance
-    let dd = sim.cfg.spacing_m;
+    let dd = sim.cfg().spacing_m;
     let mut rng = Lcg(5);
     let mut st = sim.save_state();
     let pull = |x: &mut f64, z: &mut f64, rng: &mut Lcg| {
@@ -667,7 +667,7 @@ table = [[0.0, 0.3, -0.2]]
     let (_, _, aw, as_) = both_passes(&sim);
     let before = sim.save_state();
     sim.step(None).unwrap();
-    let after = &sim.state;
+    let after = sim.save_state();
 
     let body = &after.bodies[0];
     assert!(body.contact_count > 10, "only {} particles in contact", body.contact_count);
@@ -703,7 +703,7 @@ fn a_shared_motion_is_not_dragged() {
     let scene = Scene::from_toml(&scene_text(Phases::Both, false, 2e-7)).unwrap();
     let sim = Simulation::new(scene).unwrap();
     let (w, s, aw, as_) = both_passes(&sim);
-    let h = sim.cfg.ctx().kernel.h;
+    let h = sim.cfg().ctx().kernel.h;
     let nb = sim.neighbour_lists();
     // the mixture block is x ∈ [−1, 1], z ∈ [−1, 0.5]; a particle 4h inside has
     // all its pairs' ends, and their kernels, inside the mixture
@@ -714,11 +714,11 @@ fn a_shared_motion_is_not_dragged() {
         let (wvx, wvz): (Vec<f64>, Vec<f64>) = w.pts.iter().map(|p| (uw(p.x, p.z)[0], uw(p.x, p.z)[1])).unzip();
         let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
         let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
-        soil_motion_at_particles(s, w, &v, &sim.cfg.ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+        soil_motion_at_particles(s, w, &v, &sim.cfg().ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
         let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
         let rel = if corrected { Relative::Corrected { at_soil: &rs[..], at_water: &rw[..] } } else { Relative::Raw };
-        drag_kick(&sim.cfg.ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
+        drag_kick(&sim.cfg().ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
         let inner_s: Vec<[f64; 2]> = s.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [ds0[k], ds1[k]]).collect();
         let inner_w: Vec<[f64; 2]> = w.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [dw0[k], dw1[k]]).collect();
         (inner_s, inner_w)
@@ -754,7 +754,7 @@ fn stiff_corrected_drag_is_stable_and_dissipative() {
         let sim = randomised(Phases::Both, axisymmetric, 2e-7, 61);
         let (w, s, aw, as_) = both_passes(&sim);
         let nb = sim.neighbour_lists();
-        let ctx = sim.cfg.ctx();
+        let ctx = sim.cfg().ctx();
         let tau = 1e-3;
         let stiff = s.pts.iter().zip(&as_.drag).map(|(p, c)| tau * c / p.m).fold(0.0, f64::max);
         let mut rng = Lcg(13);

@@ -75,8 +75,8 @@ z_m = [-1.5, 0.0]
 /// of unequal areas is not symmetric: the gradients of a curved field then
 /// carry a second-order error of (δA/A)·h·∇²ρ).
 fn set_density(sim: &mut Simulation, field: impl Fn(f64, f64) -> f64, perturb_positions: Option<u64>) {
-    let rho0 = sim.cfg.water.as_ref().unwrap().tait.rho0;
-    let dd = sim.cfg.spacing_m;
+    let rho0 = sim.water_params().unwrap().tait.rho0;
+    let dd = sim.cfg().spacing_m;
     let mut st = sim.save_state();
     let mut rng = Lcg(perturb_positions.unwrap_or(1));
     if let Some(s) = &mut st.soil {
@@ -115,14 +115,14 @@ fn set_density(sim: &mut Simulation, field: impl Fn(f64, f64) -> f64, perturb_po
 /// dρ/dt (apparent) of every packed water particle with the δ-term of `linear`
 /// form, velocities zero; and the packed points used.
 fn delta_rate(sim: &Simulation, linear: bool) -> (Vec<f64>, PointSet<WaterPoint>) {
-    let ctx = sim.cfg.ctx();
-    let wp = WaterParams { delta_linear: linear, ..*sim.cfg.water.as_ref().unwrap() };
+    let ctx = sim.cfg().ctx();
+    let wp = WaterParams { delta_linear: linear, ..*sim.water_params().unwrap() };
     let mut pts = sim.water_points().unwrap().clone();
     let mut ghost = sim.water_ghosts().unwrap().clone();
     let nb = sim.neighbour_lists();
     let mut grad = Vec::new();
     if linear {
-        density_gradient(&ctx, &mut pts, &mut ghost, &mut grad, &mut Vec::new(), &sim.cfg.walls.mirrors, &nb.ww);
+        density_gradient(&ctx, &mut pts, &mut ghost, &mut grad, &mut Vec::new(), &sim.cfg().walls.mirrors, &nb.ww);
     }
     let mut rate = vec![0.0; pts.pts.len()];
     let mut kgc = vec![[0.0; 3]; pts.pts.len()];
@@ -138,7 +138,7 @@ fn interior(p: &WaterPoint, margin: f64) -> bool {
 #[test]
 fn linear_form_leaves_a_quadratic_density_field_alone() {
     let mut sim = block(false, 0.0);
-    let h = sim.cfg.kernel.h;
+    let h = sim.cfg().kernel.h;
     // 1 % across the block, curved in both directions and across them
     set_density(&mut sim, |x, z| 1e-3 * (x * x + 0.5 * x * z - 0.7 * z * z + 0.3 * x), None);
     let (hydro, pts) = delta_rate(&sim, false);
@@ -163,8 +163,8 @@ fn linear_form_leaves_a_quadratic_density_field_alone() {
 #[test]
 fn both_forms_damp_the_checkerboard_mode_alike() {
     let mut sim = block(false, 0.0);
-    let dd = sim.cfg.spacing_m;
-    let h = sim.cfg.kernel.h;
+    let dd = sim.cfg().spacing_m;
+    let h = sim.cfg().kernel.h;
     let eps = 1e-3;
     let mode = move |x: f64, z: f64| {
         let (i, j) = ((x / dd).floor() as i64, (z / dd).floor() as i64);
@@ -173,7 +173,7 @@ fn both_forms_damp_the_checkerboard_mode_alike() {
     set_density(&mut sim, mode, None);
     let (hydro, pts) = delta_rate(&sim, false);
     let (linear, _) = delta_rate(&sim, true);
-    let rho0 = sim.cfg.water.as_ref().unwrap().tait.rho0;
+    let rho0 = sim.water_params().unwrap().tait.rho0;
     let mut count = 0;
     for (k, p) in pts.pts.iter().enumerate() {
         if interior(p, 4.0 * h + 0.05) {

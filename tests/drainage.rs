@@ -126,9 +126,9 @@ fn drained_soil_under_still_water_stays_at_rest() {
     let text = std::fs::read_to_string(common::scene_path("hydrostatic.toml")).unwrap();
     let text = without_water_regions(&text).replacen("permeability_m_s = 1.0e-4 ", "drainage = \"drained\"\npermeability_m_s = 1.0e-4 ", 1);
     let mut sim = Simulation::new(Scene::from_toml(&text).unwrap()).unwrap();
-    assert!(sim.state.water.is_none(), "drained soil under still water allocates no water particles");
+    assert!(sim.water().is_none(), "drained soil under still water allocates no water particles");
     sim.advance_to(2.0).unwrap();
-    let s = sim.state.soil.as_ref().unwrap();
+    let s = sim.soil().unwrap();
     let vmax = s.vx.iter().zip(&s.vz).map(|(a, b)| a.hypot(*b)).fold(0.0, f64::max);
     // probe 2 is σ'zz at (1.0, 0.25): 1.75 m below the surface
     let szz = mudline::probes::values(&sim)[2];

@@ -27,7 +27,7 @@ fn every_real_pair_is_visited_once() {
     let pts = sim.water_points().unwrap();
     let ghost = sim.water_ghosts().unwrap();
     let ww = &sim.neighbour_lists().ww;
-    let r2max = sim.cfg.kernel.support_sq;
+    let r2max = sim.cfg().kernel.support_sq;
     let n = pts.pts.len();
 
     // the full lists: real neighbours within the support, without the particle itself
@@ -52,7 +52,7 @@ fn every_real_pair_is_visited_once() {
     // the sweep: each visit counts once for a and once for b
     let mut seen = vec![0u32; n];
     let mut ghost_seen = vec![0u32; n];
-    let rows = Rows { starts: &pts.idx.start, nx: sim.cfg.grid.nx };
+    let rows = Rows { starts: &pts.idx.start, nx: sim.cfg().grid.nx };
     for parity in 0..2 {
         sweep_phase(rows, parity, (&mut seen[..], &mut ghost_seen[..]), &|range, base, acc: &mut (&mut [u32], &mut [u32])| {
             for a in range {

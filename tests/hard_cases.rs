@@ -26,7 +26,7 @@ fn hard_case(label: &str, edit: impl FnOnce(&mut mudline::Scene)) {
     while sim.time_s() < t_end - 1e-9 {
         sim.advance_to((0.05 * k as f64 * t_end).min(t_end)).unwrap_or_else(|e| panic!("{label}: {e}"));
         k += 1;
-        let s = sim.state.soil.as_ref().unwrap();
+        let s = sim.soil().unwrap();
         for i in 0..s.len() {
             gap = gap.min(s.z[i] - z_min).min(x_max - s.x[i]);
             n_min = n_min.min(s.porosity[i]);

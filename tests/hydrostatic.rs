@@ -55,23 +55,23 @@ fn run(spacing_m: f64, axisymmetric: bool) -> Outcome {
     let mut sim = Simulation::new(scene.clone()).unwrap();
     let dd = spacing_m;
     // particles within 2Δd of the left edge (x_min = 0), by id
-    let mudline = sim.mudline_m.unwrap();
+    let mudline = sim.mudline_m().unwrap();
     // particles within 2Δd of the left edge (x_min = 0): (phase, id, x0, below the mudline)
     let mut x0: Vec<(bool, u32, f64, bool)> = Vec::new();
-    if let Some(w) = &sim.state.water {
+    if let Some(w) = sim.water() {
         x0.extend((0..w.len()).filter(|&a| w.x[a] < 2.0 * dd).map(|a| (true, w.id[a], w.x[a], w.z[a] < mudline)));
     }
-    if let Some(s) = &sim.state.soil {
+    if let Some(s) = sim.soil() {
         x0.extend((0..s.len()).filter(|&i| s.x[i] < 2.0 * dd).map(|i| (false, s.id[i], s.x[i], true)));
     }
     let series = common::run_steps(&mut sim, STEPS, 250);
     let ev = common::evaluate("hydrostatic", &scene, &series);
     let pos = |water: bool, id: u32| -> f64 {
         if water {
-            let w = sim.state.water.as_ref().unwrap();
+            let w = sim.water().unwrap();
             w.x[w.id.iter().position(|&k| k == id).unwrap()]
         } else {
-            let s = sim.state.soil.as_ref().unwrap();
+            let s = sim.soil().unwrap();
             s.x[s.id.iter().position(|&k| k == id).unwrap()]
         }
     };
@@ -87,7 +87,7 @@ fn run(spacing_m: f64, axisymmetric: bool) -> Outcome {
     let gamma = (1.0 - so.porosity) * (so.grain_density_kg_m3 - wa.density_kg_m3) * g;
     let p_end = last("pore_pressure_base") / (wa.density_kg_m3 * g * (wa.reference_level_m - 0.25)) - 1.0;
     let s_end = [("base", 0.25), ("mid", 1.05)].map(|(n, z)| last(&format!("effective_stress_zz_{n}")) / (-gamma * (2.0 - z)) - 1.0);
-    let o = Outcome { e_p: ev.errors[0], e_s: ev.errors[1], crossings: sim.state.wall_crossings, drift, steps: sim.steps(), time_s: sim.time_s() };
+    let o = Outcome { e_p: ev.errors[0], e_s: ev.errors[1], crossings: sim.wall_crossings(), drift, steps: sim.steps(), time_s: sim.time_s() };
     eprintln!(
         "hydrostatic Δd = {spacing_m} m {}: {} steps to t = {:.3} s; pore pressure error {:.4} (tol {P_TOL}), \
          σ'zz error {:.4} (tol {S_TOL}); {} At the end: p/p_ref − 1 = {p_end:+.4}, σ'/σ'_geo − 1 = {:+.4} (base), {:+.4} (mid); \

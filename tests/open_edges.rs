@@ -24,22 +24,22 @@ fn pulled_up() -> mudline::Scene {
 }
 
 fn water_mass(sim: &Simulation) -> f64 {
-    sim.state.water.as_ref().map_or(0.0, |w| w.mass.iter().sum())
+    sim.water().map_or(0.0, |w| w.mass.iter().sum())
 }
 
 #[test]
 fn water_leaving_the_open_top_is_removed_and_counted() {
     let mut sim = Simulation::new(pulled_up()).unwrap();
-    let (n0, m0) = (sim.state.water.as_ref().unwrap().len(), water_mass(&sim));
+    let (n0, m0) = (sim.water().unwrap().len(), water_mass(&sim));
     sim.advance_to(24.0).unwrap_or_else(|e| panic!("the pull-out stopped: {e}"));
-    let w = sim.state.water.as_ref().unwrap();
-    let (gone, gone_mass) = sim.state.left_domain[0];
+    let w = sim.water().unwrap();
+    let (gone, gone_mass) = sim.left_domain()[0];
     eprintln!("{gone} of {n0} water particles left through the open top ({gone_mass:.1} kg)");
     assert!(gone > 0, "no water reached the open top");
     assert_eq!(w.len() as u64 + gone, n0 as u64);
     assert!((water_mass(&sim) + gone_mass - m0).abs() <= 1e-12 * m0, "water mass {} + {gone_mass} kg against {m0} kg", water_mass(&sim));
-    assert_eq!(sim.state.left_domain[1].0, 0, "no soil left");
-    assert!(w.z.iter().all(|&z| z <= sim.scene.domain.z_max_m));
+    assert_eq!(sim.left_domain()[1].0, 0, "no soil left");
+    assert!(w.z.iter().all(|&z| z <= sim.scene().domain.z_max_m));
     for q in [mudline::scene::SpudcanQuantity::PorePressureBase, mudline::scene::SpudcanQuantity::ResistanceForce] {
         assert!(mudline::probes::spudcan(&sim, 0, q).is_finite(), "{q:?}");
     }

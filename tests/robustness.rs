@@ -13,6 +13,7 @@
 
 mod common;
 
+use mudline::sim::Phase;
 use mudline::{Scene, SceneError, Simulation, StepError};
 
 fn hydrostatic_text() -> String {
@@ -92,7 +93,7 @@ fn missing_or_empty_regions_name_the_key() {
 
 /// Everything that evolves, as bit patterns, for exact comparison.
 fn fingerprint(sim: &Simulation) -> Vec<u64> {
-    let st = &sim.state;
+    let st = sim.save_state();
     let mut v = vec![st.time_s.to_bits(), st.step, st.dt_prev_s.to_bits(), st.wall_crossings];
     if let Some(w) = &st.water {
         v.extend(w.id.iter().map(|&i| i as u64));
@@ -124,7 +125,7 @@ fn save_and_restore_continue_bit_identically() {
     for _ in 0..1500 {
         sim.step(None).unwrap();
     }
-    assert!(sim.state.bodies[0].contact_count > 0, "the spudcan should be in contact by now");
+    assert!(sim.bodies()[0].contact_count > 0, "the spudcan should be in contact by now");
     let saved = sim.save_state();
     let run = |sim: &mut Simulation| {
         for _ in 0..200 {
@@ -143,19 +144,19 @@ fn save_and_restore_continue_bit_identically() {
     // a state of another scene is refused
     let dam = Simulation::new(common::scene("dam_break.toml")).unwrap();
     let e = sim.restore_state(&dam.save_state()).err().expect("foreign state accepted");
-    assert!(e.message.contains("different scene"), "{e}");
+    assert_eq!(e, StepError::DifferentScene, "{e}");
 }
 
 /// Every value a step leaves behind is finite (the solver's promise: a step
 /// that returns Ok carries no NaN).
 fn assert_finite(sim: &Simulation) {
-    if let Some(w) = &sim.state.water {
+    if let Some(w) = sim.water() {
         for a in 0..w.len() {
             let ok = [w.x[a], w.z[a], w.vx[a], w.vz[a], w.rho[a], w.pressure[a]].iter().all(|v| v.is_finite());
             assert!(ok, "step {} returned Ok with water particle {} non-finite", sim.steps(), w.id[a]);
         }
     }
-    if let Some(s) = &sim.state.soil {
+    if let Some(s) = sim.soil() {
         for i in 0..s.len() {
             let ok = [s.x[i], s.z[i], s.vx[i], s.vz[i], s.sxx[i], s.szz[i], s.sxz[i], s.shh[i], s.porosity[i]].iter().all(|v| v.is_finite());
             assert!(ok, "step {} returned Ok with soil particle {} non-finite", sim.steps(), s.id[i]);
@@ -174,22 +175,24 @@ fn run_to_error(sim: &mut Simulation, max: u64) -> StepError {
     panic!("no error within {max} steps")
 }
 
-/// The particle id named in "… <phase> particle <id> …".
-fn named(message: &str, phase: &str) -> Option<u32> {
-    let k = message.find(&format!("{phase} particle "))? + phase.len() + 10;
-    message[k..].split(|c: char| !c.is_ascii_digit()).next()?.parse().ok()
+/// The particle an `Unstable` error names, if it is of `phase`.
+fn named(e: &StepError, phase: Phase) -> Option<u32> {
+    match e {
+        StepError::Unstable { phase: p, particle, .. } if *p == phase => Some(*particle),
+        _ => None,
+    }
 }
 
 /// Ids of the particles of one phase within one kernel support (2h) of (x, z).
 fn ids_near(sim: &Simulation, water: bool, x: f64, z: f64) -> Vec<u32> {
-    let r = 2.0 * sim.scene.smoothing_length_m();
+    let r = 2.0 * sim.scene().smoothing_length_m();
     let (ids, xs, zs) = match water {
         true => {
-            let w = sim.state.water.as_ref().unwrap();
+            let w = sim.water().unwrap();
             (&w.id, &w.x, &w.z)
         }
         false => {
-            let s = sim.state.soil.as_ref().unwrap();
+            let s = sim.soil().unwrap();
             (&s.id, &s.x, &s.z)
         }
     };
@@ -213,9 +216,9 @@ fn nan_in_a_water_velocity_stops_with_the_phase_and_particle() {
     let near = ids_near(&sim, true, x, z);
     let e = run_to_error(&mut sim, 1);
     eprintln!("NaN in the velocity of water particle {id}: {e}");
-    let n = named(&e.message, "water").unwrap_or_else(|| panic!("no water particle named: {e}"));
+    let n = named(&e, Phase::Water).unwrap_or_else(|| panic!("no water particle named: {e}"));
     assert!(near.contains(&n), "names water particle {n}, not one within a support of particle {id}: {e}");
-    assert!(e.message.contains("NaN") && e.message.contains("unstable"), "{e}");
+    assert!(e.to_string().contains("NaN") && e.to_string().starts_with("unstable"), "{e}");
 }
 
 /// A NaN effective stress of one soil particle: the error should name the
@@ -235,7 +238,7 @@ fn nan_in_a_soil_stress_stops_with_the_phase_and_particle() {
     let near = ids_near(&sim, false, x, z);
     let e = run_to_error(&mut sim, 1);
     eprintln!("NaN in σ'xx of soil particle {id}: {e}");
-    let n = named(&e.message, "soil").unwrap_or_else(|| panic!("no soil particle named: {e}"));
+    let n = named(&e, Phase::Soil).unwrap_or_else(|| panic!("no soil particle named: {e}"));
     assert!(near.contains(&n), "names soil particle {n}, not one within a support of particle {id}: {e}");
 }
 
@@ -255,10 +258,10 @@ fn blow_up_stops_with_a_diagnosis() {
     let mut sim = Simulation::new(scene).unwrap();
     let e = run_to_error(&mut sim, 2000);
     eprintln!("blow-up after {} steps: {e}", sim.steps());
-    let n = named(&e.message, "water").unwrap_or_else(|| panic!("no water particle named: {e}"));
-    assert!(sim.state.water.as_ref().unwrap().id.contains(&n));
-    assert!(e.message.starts_with("unstable at t = "), "{e}");
-    assert!(e.message.contains("velocity") && e.message.contains("density"), "{e}");
+    let n = named(&e, Phase::Water).unwrap_or_else(|| panic!("no water particle named: {e}"));
+    assert!(sim.water().unwrap().id.contains(&n));
+    assert!(e.to_string().starts_with("unstable at t = "), "{e}");
+    assert!(e.to_string().contains("velocity") && e.to_string().contains("density"), "{e}");
 }
 
 /// The step guard: `simulation.max_steps` stops a run with an error naming the key.
@@ -270,7 +273,8 @@ fn max_steps_stops_with_the_key() {
     let mut sim = Simulation::new(scene).unwrap();
     let e = run_to_error(&mut sim, 10);
     assert_eq!(sim.steps(), 5);
-    assert!(e.message.contains("simulation.max_steps = 5"), "{e}");
+    assert!(matches!(e, StepError::StepLimit { max_steps: 5, .. }), "{e}");
+    assert!(e.to_string().contains("simulation.max_steps = 5"), "{e}");
 }
 
 #[test]
@@ -317,7 +321,7 @@ fn free_water_lattice_matches_the_pore_water_mass() {
         pieces.iter().find(|p| v >= p.from_m && v < p.to_m).expect("a site inside the domain").spacing_m
     };
     let sim = Simulation::new(scene.clone()).unwrap();
-    let w = sim.state.water.as_ref().unwrap();
+    let w = sim.water().unwrap();
     let n0 = scene.soil.as_ref().unwrap().porosity;
     let (dd, dw) = (0.1, 0.1 * ratio);
     let (mut pore, mut free) = (0, 0);

@@ -82,7 +82,7 @@ fn a_coarse_spacing_keeps_the_mudline_where_the_scene_says() {
     let mudline = rep.mudline_m.unwrap();
     assert!((mudline - 7.0).abs() <= 1e-12, "mudline {mudline} m, the scene says 7 m");
     // the simulation measures penetration from the same mudline (it took the top row + Δd/2: 7.125 m)
-    let sim_mudline = mudline::Simulation::new(scene.clone()).unwrap().mudline_m.unwrap();
+    let sim_mudline = mudline::Simulation::new(scene.clone()).unwrap().mudline_m().unwrap();
     assert!((sim_mudline - 7.0).abs() <= 1e-12, "the simulation's mudline {sim_mudline} m");
     let so = p.soil.as_ref().unwrap();
     let dz = rep.soil_regions[0].spacing_z_m;

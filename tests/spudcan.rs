@@ -69,19 +69,19 @@ fn set_speed(scene: &mut Scene, v: f64) {
 
 /// Particle masses by id, as bit patterns: (water, soil).
 fn masses(sim: &Simulation) -> (HashMap<u32, u64>, HashMap<u32, u64>) {
-    let w = sim.state.water.as_ref().map(|w| w.id.iter().zip(&w.mass).map(|(&i, m)| (i, m.to_bits())).collect()).unwrap_or_default();
-    let s = sim.state.soil.as_ref().map(|s| s.id.iter().zip(&s.mass).map(|(&i, m)| (i, m.to_bits())).collect()).unwrap_or_default();
+    let w = sim.water().map(|w| w.id.iter().zip(&w.mass).map(|(&i, m)| (i, m.to_bits())).collect()).unwrap_or_default();
+    let s = sim.soil().map(|s| s.id.iter().zip(&s.mass).map(|(&i, m)| (i, m.to_bits())).collect()).unwrap_or_default();
     (w, s)
 }
 
 /// Particles inside the spudcan: (phase, id, x, z).
 fn inside(sim: &Simulation) -> Vec<(&'static str, u32, f64, f64)> {
-    let shape = sim.state.bodies[0].current_shape();
+    let shape = sim.bodies()[0].current_shape();
     let mut out = Vec::new();
-    if let Some(s) = &sim.state.soil {
+    if let Some(s) = sim.soil() {
         out.extend((0..s.len()).filter(|&i| shape.contains(s.x[i], s.z[i])).map(|i| ("soil", s.id[i], s.x[i], s.z[i])));
     }
-    if let Some(w) = &sim.state.water {
+    if let Some(w) = sim.water() {
         out.extend((0..w.len()).filter(|&a| shape.contains(w.x[a], w.z[a])).map(|a| ("water", w.id[a], w.x[a], w.z[a])));
     }
     out
@@ -432,8 +432,8 @@ fn coupled_clay_stable_at_the_cfl_step() {
     let h = scene.smoothing_length_m();
     let v = speed(&scene);
     let mut sim = Simulation::new(scene.clone()).unwrap();
-    assert!(sim.state.water.is_some(), "the coupled clay fills its pores with water");
-    let e_max = so.youngs_modulus_pa + so.youngs_modulus_gradient_pa_m * sim.mudline_m.unwrap();
+    assert!(sim.water().is_some(), "the coupled clay fills its pores with water");
+    let e_max = so.youngs_modulus_pa + so.youngs_modulus_gradient_pa_m * sim.mudline_m().unwrap();
     let nu = so.poisson_ratio;
     let rho_s = (1.0 - so.porosity) * so.grain_density_kg_m3;
     let c_max = (e_max * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)) / rho_s).sqrt().max(wa.sound_speed_m_s);
@@ -442,7 +442,7 @@ fn coupled_clay_stable_at_the_cfl_step() {
     let (mut dt_min, mut vw_max) = (f64::INFINITY, 0.0f64);
     for k in 0..1000 {
         dt_min = dt_min.min(sim.step(None).unwrap_or_else(|e| panic!("coupled clay stopped at step {k}: {e}")));
-        let w = sim.state.water.as_ref().unwrap();
+        let w = sim.water().unwrap();
         vw_max = vw_max.max((0..w.len()).map(|a| w.vx[a].hypot(w.vz[a])).fold(0.0, f64::max));
     }
     eprintln!("coupled clay: Δt min {dt_min:.4e} s, a priori CFL {dt_cfl:.4e} s, explicit drag limit {dt_drag:.3e} s; water up to {vw_max:.3} m/s");
@@ -468,7 +468,7 @@ fn clay_pull_out_is_suction_limited() {
     sim.set_body_motion(0, Motion::Velocity { table: vec![[0.0, 0.0, -v], [t_turn, 0.0, -v], [t_turn + 0.1, 0.0, 1.0]] });
     let (mut p_min, mut base_min) = (f64::INFINITY, f64::INFINITY);
     let curve = run(&mut sim, t_turn + 2.0, |sim| {
-        let s = sim.state.soil.as_ref().unwrap();
+        let s = sim.soil().unwrap();
         let p = (0..s.len()).map(|i| mudline::probes::hydrostatic_pa(sim, s.z[i]) + s.excess_pore_pressure[i]).fold(f64::INFINITY, f64::min);
         p_min = p_min.min(p);
         base_min = base_min.min(mudline::probes::spudcan(sim, 0, Q::PorePressureBase));

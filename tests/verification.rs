@@ -209,7 +209,7 @@ fn level_drift(scene: mudline::Scene, seconds: u32) -> (f64, f64) {
         let l = level(&sim);
         worst = worst.max((l[0] - l0[0]).abs()).max((l[1] - l0[1]).abs());
     }
-    let w = sim.state.water.as_ref().unwrap();
+    let w = sim.water().unwrap();
     let rms = ((0..w.len()).map(|a| w.vx[a] * w.vx[a] + w.vz[a] * w.vz[a]).sum::<f64>() / w.len() as f64).sqrt();
     (worst, rms)
 }
@@ -280,7 +280,7 @@ fn wall_particles_hold_the_hydrostatic_pressure() {
         (w.density_kg_m3, w.sound_speed_m_s, scene.simulation.gravity_m_s2)
     };
     let sim = Simulation::new(scene).unwrap();
-    let walls = &sim.cfg.walls;
+    let walls = &sim.cfg().walls;
     let ghosts = sim.water_ghosts().unwrap();
     let support = 2.4 * 0.1;
     let mut checked = 0;

@@ -16,7 +16,7 @@ use super::variables::{by_vr, outputs, start_value, Causality, Id, LogCategory, 
 use super::{memory, snapshot, uri, FmuConfig, FMU_CONFIG_FILE};
 use crate::probes;
 use crate::scene::SpudcanQuantity;
-use crate::sim::{SimState, Simulation};
+use crate::sim::{SimState, Simulation, StepError};
 use serde::{Deserialize, Serialize};
 use std::ffi::{c_char, CString};
 use std::path::PathBuf;
@@ -230,6 +230,26 @@ impl Instance {
         Status::Error
     }
 
+    /// The status of a solver failure, by one policy: every failure is
+    /// fmi2Error. The step did not complete and the solver is deterministic,
+    /// so the same step fails again (fmi2Discard would invite a retry that
+    /// cannot succeed); the instance then answers getters, fmi2SetFMUstate
+    /// and fmi2Reset (`machine::after`). A panic inside a call is fmi2Fatal
+    /// (`fatal`). The match is exhaustive so a new failure gets a decision.
+    fn status_of(&mut self, e: &StepError, text: String) -> Status {
+        match e {
+            StepError::Unstable { .. }
+            | StepError::NoStableStep { .. }
+            | StepError::LeftGrid { .. }
+            | StepError::GhostOutsideGrid { .. }
+            | StepError::LeftDomain { .. }
+            | StepError::BodyLeftDomain { .. }
+            | StepError::StepLimit { .. }
+            | StepError::BadTimeStep { .. }
+            | StepError::DifferentScene => self.error(text),
+        }
+    }
+
     fn warn(&mut self, text: String) {
         self.log(Status::Warning, LogCategory::StatusWarning, text);
     }
@@ -441,11 +461,11 @@ impl Instance {
         }
         run.sim.set_body_motion(run.body, run.control.motion(velocity, load));
         let steps0 = run.sim.steps();
-        let left0 = run.sim.state.left_domain;
+        let left0 = run.sim.left_domain();
         let t0 = Instant::now();
         let result = run.sim.advance_to(target - start);
         let steps = run.sim.steps() - steps0;
-        let left = run.sim.state.left_domain;
+        let left = run.sim.left_domain();
         let gone: Vec<String> = [("water", 0), ("soil", 1)]
             .iter()
             .filter(|(_, k)| left[*k].0 > left0[*k].0)
@@ -462,9 +482,8 @@ impl Instance {
             return self.error("fmi2DoStep: no simulation (internal state lost)".into());
         };
         if let Err(e) = result {
-            return self.error(format!(
-                "fmi2DoStep from t = {t} s to {target} s: the solver failed after {steps} completed solver steps: {e}"
-            ));
+            let text = format!("fmi2DoStep from t = {t} s to {target} s: the solver failed after {steps} completed solver steps: {e}");
+            return self.status_of(&e, text);
         }
         let outputs = compute_outputs(&run.sim, run.body);
         if let Err(e) = check_outputs(&outputs) {
@@ -807,7 +826,7 @@ impl Instance {
             // (a run that lost particles through an open edge no longer holds
             // every particle a state may have: build anew)
             let reuse = base.is_none()
-                && self.run.as_ref().is_some_and(|r| r.built_from == key && r.sim.state.left_domain.iter().all(|l| l.0 == 0));
+                && self.run.as_ref().is_some_and(|r| r.built_from == key && r.sim.left_domain().iter().all(|l| l.0 == 0));
             if !reuse {
                 let b = base.as_ref().or(self.base.as_ref().ok()).expect("a scene is loaded");
                 match build_run(b, key.clone(), st.velocity, st.load) {
@@ -847,7 +866,7 @@ impl Instance {
                 let run = self.run.as_mut().expect("built or reused above");
                 if let Err(e) = run.sim.restore_state(&rs.sim) {
                     self.run = None;
-                    return self.error(format!("{F}: {e}"));
+                    return self.status_of(&e, format!("{F}: {e}"));
                 }
                 run.outputs = rs.outputs.clone();
             }
@@ -902,7 +921,7 @@ fn build_run(base: &SpudcanScene, key: (String, Overrides), velocity: f64, load:
         source.display(),
         t0.elapsed().as_secs_f64(),
         sim.particle_count(),
-        sim.cfg.spacing_m,
+        sim.cfg().spacing_m,
         if matches!(control, Control::Velocity) { "velocity" } else { "load" },
         sim.threads()
     );
@@ -971,10 +990,10 @@ fn compute_outputs(sim: &Simulation, body: usize) -> Vec<f64> {
             Id::TipDepth => probes::spudcan(sim, body, Q::TipDepth),
             Id::ResistanceForce => probes::spudcan(sim, body, Q::ResistanceForce),
             Id::Resistance => probes::spudcan(sim, body, Q::Resistance),
-            Id::ResistanceForceNow => sim.state.bodies[body].force_n()[1],
+            Id::ResistanceForceNow => sim.bodies()[body].force_n()[1],
             Id::ResistanceNow => {
-                let d = sim.state.bodies[body].spudcan.map_or(f64::NAN, |s| s.diameter_m);
-                sim.state.bodies[body].force_n()[1] / (std::f64::consts::PI * 0.25 * d * d)
+                let d = sim.bodies()[body].spudcan.map_or(f64::NAN, |s| s.diameter_m);
+                sim.bodies()[body].force_n()[1] / (std::f64::consts::PI * 0.25 * d * d)
             }
             Id::PorePressureBase => probes::spudcan(sim, body, Q::PorePressureBase),
             Id::ExcessPorePressureBase => probes::spudcan(sim, body, Q::ExcessPorePressureBase),
@@ -982,7 +1001,7 @@ fn compute_outputs(sim: &Simulation, body: usize) -> Vec<f64> {
             Id::SpudcanVelocity => probes::spudcan(sim, body, Q::Velocity),
             Id::StableTimeStep => sim.stable_time_step_s(),
             Id::ParticleCount => sim.particle_count() as f64,
-            Id::ParticlesLeftDomain => sim.state.left_domain.iter().map(|l| l.0).sum::<u64>() as f64,
+            Id::ParticlesLeftDomain => sim.left_domain().iter().map(|l| l.0).sum::<u64>() as f64,
             _ => unreachable!("outputs only"),
         })
         .collect()

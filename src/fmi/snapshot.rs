@@ -101,12 +101,11 @@ pub fn from_bytes<T: DeserializeOwned>(bytes: &[u8], guid: &str) -> Result<T, St
 /// parameters): structure, index ranges, values, and the scene's constants.
 /// The error names the first thing that is wrong.
 pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
-    let r = &sim.state;
-    let d = &sim.scene.domain;
+    let d = &sim.scene().domain;
     let box_ok = |x: f64, z: f64| x >= d.x_min_m && x <= d.x_max_m && z >= d.z_min_m && z <= d.z_max_m;
     // The step's own check stops a run whose water moves faster than 10 cf; no
     // particle or body of a state it passed moves faster.
-    let c0 = sim.cfg.water.map(|w| w.tait.c0).unwrap_or(0.0);
+    let c0 = sim.water_params().map(|w| w.tait.c0).unwrap_or(0.0);
     let vmax = 10.0 * c0.max(soil_wave_speed(sim));
     let fin = |what: &str, v: &[f64]| -> Result<(), String> {
         match v.iter().position(|x| !x.is_finite()) {
@@ -118,7 +117,7 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
     // `r` holds every particle of the scene (a run that lost particles through
     // an open edge is not reused, see Instance::set_fmu_state); the state holds
     // those that have not left
-    let (nw, ns) = (r.water.as_ref().map(Water::len), r.soil.as_ref().map(Soil::len));
+    let (nw, ns) = (sim.water().map(Water::len), sim.soil().map(Soil::len));
     for (k, (_, m)) in st.left_domain.iter().enumerate() {
         if !(m.is_finite() && *m >= 0.0) {
             return Err(format!("left_domain[{k}]: mass {m} kg must be finite and ≥ 0"));
@@ -138,12 +137,12 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
             count(ns)
         ));
     }
-    if st.bodies.len() != r.bodies.len() {
-        return Err(format!("the state has {} bodies; this instance's scene has {}", st.bodies.len(), r.bodies.len()));
+    if st.bodies.len() != sim.bodies().len() {
+        return Err(format!("the state has {} bodies; this instance's scene has {}", st.bodies.len(), sim.bodies().len()));
     }
     let nbodies = st.bodies.len() as u32;
 
-    if let (Some(w), Some(rw)) = (&st.water, &r.water) {
+    if let (Some(w), Some(rw)) = (&st.water, sim.water()) {
         let Water {
             id,
             x,
@@ -194,7 +193,7 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
         fin("water.ghost_force", ghost_force.as_flattened())?;
         distinct_ids("water", id, rw.len())?;
         let by_id = index_by_id(&rw.id);
-        let rho0 = sim.cfg.water.map(|p| p.tait.rho0).unwrap_or(1.0);
+        let rho0 = sim.water_params().map(|p| p.tait.rho0).unwrap_or(1.0);
         for a in 0..n {
             if !box_ok(x[a], z[a]) {
                 return Err(format!("water particle {} at ({}, {}) m is outside the domain", id[a], x[a], z[a]));
@@ -225,7 +224,7 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
         }
     }
 
-    if let (Some(s), Some(rs)) = (&st.soil, &r.soil) {
+    if let (Some(s), Some(rs)) = (&st.soil, sim.soil()) {
         let Soil {
             id,
             x,
@@ -328,7 +327,7 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
     }
 
     let nparticles = nw.unwrap_or(0) + ns.unwrap_or(0);
-    for (k, (b, rb)) in st.bodies.iter().zip(&r.bodies).enumerate() {
+    for (k, (b, rb)) in st.bodies.iter().zip(sim.bodies()).enumerate() {
         check_body(k, b, rb, vmax, nparticles, sim)?;
     }
 
@@ -352,8 +351,8 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
 /// speed of its water, c0 (ρ̃/ρ̃0)³ ≥ c0/8 within the step's density check
 /// (0.5–1.5); None without water.
 pub fn largest_cfl_step(sim: &Simulation) -> Option<f64> {
-    let c0 = sim.cfg.water.map(|w| w.tait.c0)?;
-    (c0 > 0.0).then(|| 8.0 * sim.cfg.cfl * sim.cfg.kernel.h / c0)
+    let c0 = sim.water_params().map(|w| w.tait.c0)?;
+    (c0 > 0.0).then(|| 8.0 * sim.cfg().cfl * sim.cfg().kernel.h / c0)
 }
 
 /// Entries of the gradient correction beyond this are not from
@@ -405,9 +404,9 @@ fn index_by_id(id: &[u32]) -> Vec<usize> {
 
 /// Largest P-wave speed of the scene's soil at its initial porosity [m/s].
 fn soil_wave_speed(sim: &Simulation) -> f64 {
-    let (Some(s), Some(p)) = (&sim.state.soil, &sim.cfg.soil) else { return 0.0 };
+    let (Some(s), Some(p)) = (sim.soil(), sim.soil_params()) else { return 0.0 };
     let nu = p.dp.poisson;
-    let rho = (1.0 - sim.scene.soil.as_ref().map(|s| s.porosity).unwrap_or(0.5)) * p.grain_density;
+    let rho = (1.0 - sim.scene().soil.as_ref().map(|s| s.porosity).unwrap_or(0.5)) * p.grain_density;
     let e = s.youngs.iter().fold(0.0_f64, |a, &b| a.max(b));
     let m = e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
     if m.is_finite() && rho > 0.0 {
@@ -469,7 +468,7 @@ fn check_body(k: usize, b: &Body, r: &Body, vmax: f64, nparticles: usize, sim: &
     if !finite_motion(&b.motion) {
         return Err(format!("body {k} (`{}`): its motion law has a non-finite or out-of-range value", b.name));
     }
-    let d = &sim.scene.domain;
+    let d = &sim.scene().domain;
     let (wx, wz) = (d.x_max_m - d.x_min_m, d.z_max_m - d.z_min_m);
     let bb = b.shape.bbox;
     let (o, v) = (b.offset_m, b.velocity_m_s);
@@ -517,7 +516,7 @@ fn check_cells(what: &str, start: &[u32], cells: usize, n: usize) -> Result<(), 
 
 /// Each real particle sits in (or next to, after drifting less than a cell) the cell it was sorted into.
 fn check_in_cells(what: &str, start: &[u32], x: &[f64], z: &[f64], sim: &Simulation) -> Result<(), String> {
-    let g = &sim.cfg.grid;
+    let g = &sim.cfg().grid;
     for c in 0..g.cell_count() {
         let (cx, cz) = (c % g.nx, c / g.nx);
         for i in start[c] as usize..start[c + 1] as usize {
@@ -532,7 +531,7 @@ fn check_in_cells(what: &str, start: &[u32], x: &[f64], z: &[f64], sim: &Simulat
 
 /// Ghosts as (source, mirror): a real particle (or a wall particle) and a mirror of the walls.
 fn check_ghosts(what: &str, ghosts: &[[u32; 2]], n_real: usize, water: bool, sim: &Simulation) -> Result<(), String> {
-    let walls = &sim.cfg.walls;
+    let walls = &sim.cfg().walls;
     for (k, &[src, m]) in ghosts.iter().enumerate() {
         if m as usize >= walls.mirrors.len() {
             return Err(format!("{what}[{k}]: mirror {m} of {}", walls.mirrors.len()));
@@ -610,12 +609,12 @@ fn check_list(
 
 fn check_neighbours(st: &SimState, sim: &Simulation) -> Result<(), String> {
     let nb: &NeighbourState = &st.nbr;
-    let half_skin = 0.5 * sim.cfg.skin_m;
+    let half_skin = 0.5 * sim.cfg().skin_m;
     if !(nb.drift_m >= 0.0 && nb.drift_m <= half_skin) {
         return Err(format!("nbr.drift_m = {}: the lists are rebuilt past {half_skin} m", nb.drift_m));
     }
-    let cells = sim.cfg.grid.cell_count();
-    let reach = sim.cfg.kernel.support() + sim.cfg.skin_m + 2.0 * nb.drift_m;
+    let cells = sim.cfg().grid.cell_count();
+    let reach = sim.cfg().kernel.support() + sim.cfg().skin_m + 2.0 * nb.drift_m;
     let reach = reach * (1.0 + 1e-9);
     let none: (&[f64], &[f64]) = (&[], &[]);
     let (w, s) = (st.water.as_ref(), st.soil.as_ref());

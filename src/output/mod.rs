@@ -75,8 +75,8 @@ pub fn run(sim: &mut Simulation, opts: &RunOptions, mut progress: impl FnMut(&Si
     let mut writer = SeriesWriter::create(&opts.out_dir.join("series.csv"), &headers)?;
     let mut series = Series::new(headers);
     let t_end = sim.end_time_s();
-    let dt_series = sim.scene.output.series_interval_s;
-    let dt_snap = if opts.snapshots { sim.scene.output.snapshot_interval_s } else { 0.0 };
+    let dt_series = sim.scene().output.series_interval_s;
+    let dt_snap = if opts.snapshots { sim.scene().output.snapshot_interval_s } else { 0.0 };
     let mut snaps = if dt_snap > 0.0 { Some(SnapshotWriter::new(&opts.out_dir)?) } else { None };
     let eps = 1e-9 * t_end.abs().max(1.0);
     let (mut k_series, mut k_snap) = (0u64, 0u64);

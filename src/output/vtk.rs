@@ -193,7 +193,7 @@ fn vector(name: &str, vx: &[f64], vz: &[f64]) -> Array {
 }
 
 fn water_piece(sim: &Simulation) -> Option<Piece> {
-    let w = sim.state.water.as_ref()?;
+    let w = sim.water()?;
     let n = w.len();
     let excess: Vec<f64> = (0..n).map(|a| w.pressure[a] - hydrostatic_pa(sim, w.z[a])).collect();
     let intrinsic: Vec<f64> =
@@ -211,15 +211,15 @@ fn water_piece(sim: &Simulation) -> Option<Piece> {
 }
 
 fn soil_piece(sim: &Simulation) -> Option<Piece> {
-    let s = sim.state.soil.as_ref()?;
+    let s = sim.soil()?;
     let n = s.len();
-    let grain = sim.cfg.soil.as_ref().map(|p| p.grain_density).unwrap_or(f64::NAN);
+    let grain = sim.soil_params().map(|p| p.grain_density).unwrap_or(f64::NAN);
     let apparent: Vec<f64> = s.porosity.iter().map(|&p| (1.0 - p) * grain).collect();
     // Pore pressure at the soil particles: Shepard interpolation of the water
     // (coupled), the still water's plus the particle's own excess (drained,
     // undrained).
-    let w = sim.state.water.as_ref();
-    let single = sim.cfg.soil.is_some_and(|p| p.drainage.single_phase());
+    let w = sim.water();
+    let single = sim.soil_params().is_some_and(|p| p.drainage.single_phase());
     let own_excess = |i: usize| s.excess_pore_pressure.get(i).copied().unwrap_or(0.0);
     let pressure: Vec<f64> = (0..n)
         .map(|i| {
@@ -245,7 +245,7 @@ fn soil_piece(sim: &Simulation) -> Option<Piece> {
         p_eff.push(-inv.i1 / 3.0);
         q.push(3f64.sqrt() * inv.sqrt_j2);
     }
-    let names = match sim.cfg.geometry {
+    let names = match sim.cfg().geometry {
         Geometry::PlaneStrain => ["sigma_eff_xx_Pa", "sigma_eff_zz_Pa", "sigma_eff_xz_Pa", "sigma_eff_yy_Pa"],
         Geometry::Axisymmetric => ["sigma_eff_rr_Pa", "sigma_eff_zz_Pa", "sigma_eff_rz_Pa", "sigma_eff_tt_Pa"],
     };

@@ -423,7 +423,7 @@ pub fn build_particles(scene: &Scene) -> Result<InitialParticles, SceneError> {
     let shapes: Vec<_> = scene
         .bodies
         .iter()
-        .map(|b| (crate::sim::body_polygon(&b.shape, axi), b.contacts_soil, b.contacts_water, b.contact_distance_m, b.ghost_walls))
+        .map(|b| (crate::structures::body_polygon(&b.shape, axi), b.contacts_soil, b.contacts_water, b.contact_distance_m, b.ghost_walls))
         .collect();
     // A site exactly d0 from a face (a face on the lattice's half-spacing, the
     // common case) is kept whatever the rounding: dropping it dropped the soil

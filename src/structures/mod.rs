@@ -4,9 +4,12 @@
 //! Newton's law).
 
 pub mod body;
+pub mod body_contact;
 pub mod buried_faces;
 pub mod contact;
+mod from_scene;
 pub mod polygon;
 
 pub use body::{Body, Motion};
+pub use from_scene::{bodies_of, body_polygon};
 pub use polygon::{polygon_area, spudcan_profile, Polygon};

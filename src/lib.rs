@@ -42,6 +42,7 @@ pub mod reference;
 pub mod scene;
 pub mod sim;
 pub mod structures;
+pub mod tensor;
 pub mod verify;
 
 pub use scene::{Scene, SceneError};

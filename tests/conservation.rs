@@ -28,10 +28,10 @@
 mod common;
 
 use common::Lcg;
-use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragRefine, DragVelocities, Relative};
+use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragRefine, DragVelocities, Relative};
 use mudline::physics::points::{PointSet, SoilPoint, WaterPoint};
-use mudline::physics::soil_rates::soil_forces;
-use mudline::physics::water_rates::water_forces;
+use mudline::physics::soil_rates::{soil_forces, SoilForcesIn, SoilForcesOut};
+use mudline::physics::water_rates::{water_forces, WaterForcesIn, WaterForcesOut};
 use mudline::{Scene, Simulation};
 
 const TOL: f64 = 1e-12;
@@ -164,7 +164,7 @@ fn water_pass(sim: &Simulation, water: &PointSet<WaterPoint>, soil: Option<(&Poi
     let wp = sim.water_params().unwrap();
     let ghost = sim.water_ghosts().unwrap();
     let nb = sim.neighbour_lists();
-    water_forces(&ctx, wp, water, ghost, soil, &sim.cfg().walls.mirrors, &mut ax, &mut az, &mut drag, &mut bf, &mut bo, &nb.ww, soil.map(|_| &nb.ws), Some(&mut Default::default()));
+    water_forces(&WaterForcesIn { ctx: &ctx, wp, water, ghost, soil: soil.map(|x| (x, &nb.ws)), mirrors: &sim.cfg().walls.mirrors, ww: &nb.ww }, WaterForcesOut { ax: &mut ax, az: &mut az, drag_total: &mut drag, body_force: &mut bf, body_of: &mut bo }, Some(&mut Default::default()));
     Acc { ax, az, drag }
 }
 
@@ -176,7 +176,7 @@ fn soil_pass(sim: &Simulation, soil: &PointSet<SoilPoint>, water: Option<(&Point
     let ghost = sim.soil_ghosts().unwrap();
     let shh = &sim.soil().unwrap().shh;
     let nb = sim.neighbour_lists();
-    soil_forces(&ctx, sp, soil, ghost, water, shh, &[], &mut ax, &mut az, &mut drag, &nb.ss, water.map(|_| &nb.sw));
+    soil_forces(&SoilForcesIn { ctx: &ctx, sp, soil, ghost, shh, excess: &[], ss: &nb.ss, water: water.map(|x| (x, &nb.sw)) }, SoilForcesOut { ax: &mut ax, az: &mut az, drag_total: &mut drag });
     Acc { ax, az, drag }
 }
 
@@ -288,7 +288,7 @@ fn coupling_only(axisymmetric: bool) {
     let n = s.pts.len();
     let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let nb = sim.neighbour_lists();
-    soil_forces(&sim.cfg().ctx(), sim.soil_params().unwrap(), &s, sg, Some((&w, wg)), &shh, &[], &mut ax, &mut az, &mut drag, &nb.ss, Some(&nb.sw));
+    soil_forces(&SoilForcesIn { ctx: &sim.cfg().ctx(), sp: sim.soil_params().unwrap(), soil: &s, ghost: sg, shh: &shh, excess: &[], ss: &nb.ss, water: Some(((&w, wg), &nb.sw)) }, SoilForcesOut { ax: &mut ax, az: &mut az, drag_total: &mut drag });
     let as_ = Acc { ax, az, drag };
     let g = sim.cfg().gravity;
     let (wx, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);
@@ -386,7 +386,7 @@ fn drag_form(axisymmetric: bool, permeability: f64, form: mudline::scene::DragVe
         mudline::scene::DragVelocity::WaterSlip => Relative::WaterSlip { at_water: &rw[..] },
         mudline::scene::DragVelocity::Smoothed => Relative::Smoothed { at_water: &rw[..], water_at_water: &ww[..] },
     };
-    drag_kick(&sim.cfg().ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
+    drag_kick(&DragPairs { ctx: &sim.cfg().ctx(), soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, rel);
     let (mut px, mut pz, mut abs) = (0.0, 0.0, 0.0);
     for (k, p) in s.pts.iter().enumerate() {
         px += p.m * ds0[k];
@@ -450,11 +450,11 @@ fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
     };
     let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
     let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
-    drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::WaterSlip { at_water: &rw });
+    drag_kick(&DragPairs { ctx: &ctx, soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, Relative::WaterSlip { at_water: &rw });
     let moved = ds0.iter().chain(&ds1).chain(&dw0).chain(&dw1).fold(0.0f64, |m, d| m.max(d.abs()));
     assert_eq!(moved, 0.0, "water_slip changed a velocity by {moved:e} m/s");
     let before = deviation(&vec![0.0; s.pts.len()], &vec![0.0; s.pts.len()]);
-    drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::Corrected { at_soil: &rs, at_water: &rw });
+    drag_kick(&DragPairs { ctx: &ctx, soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, Relative::Corrected { at_soil: &rs, at_water: &rw });
     let after = deviation(&ds0, &ds1);
     eprintln!("soil deviation from its smoothed field: {before:.4e} → {after:.4e} m/s with the corrected form");
     assert!(after < 0.9 * before, "the corrected form should damp the soil's deviation: {before:e} → {after:e}");
@@ -493,7 +493,7 @@ fn smoothed_drag_sees_a_water_particles_own_slip_only_through_the_water_mean() {
         let rel = if smoothed { Relative::Smoothed { at_water: &rw[..], water_at_water: &ww[..] } } else { Relative::WaterSlip { at_water: &rw[..] } };
         let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
-        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
+        drag_kick(&DragPairs { ctx: &ctx, soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, rel);
         (ds0, ds1, dw0, dw1)
     };
     let (eps_x, eps_z) = (0.3, -0.2);
@@ -552,10 +552,10 @@ fn refined_stiff_drag_conserves_momentum_and_solves_backward_euler() {
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
         let nb = sim.neighbour_lists();
         let ctx = sim.cfg().ctx();
-        drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::Raw);
+        drag_kick(&DragPairs { ctx: &ctx, soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, Relative::Raw);
         let tol = 1e-6;
         let mut refine = DragRefine::default();
-        refine.solve(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, tol, 2000);
+        refine.solve(&DragPairs { ctx: &ctx, soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, tol, 2000);
         eprintln!(
             "refined drag (r–z {axisymmetric}): {} iterations, residual {:.2e} → {:.2e} m/s",
             refine.iterations, refine.residual_start_m_s, refine.residual_end_m_s
@@ -718,7 +718,7 @@ fn a_shared_motion_is_not_dragged() {
         let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
         let rel = if corrected { Relative::Corrected { at_soil: &rs[..], at_water: &rw[..] } } else { Relative::Raw };
-        drag_kick(&sim.cfg().ctx(), tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, rel);
+        drag_kick(&DragPairs { ctx: &sim.cfg().ctx(), soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, rel);
         let inner_s: Vec<[f64; 2]> = s.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [ds0[k], ds1[k]]).collect();
         let inner_w: Vec<[f64; 2]> = w.pts.iter().enumerate().filter(|(_, p)| inside(p.x, p.z)).map(|(k, _)| [dw0[k], dw1[k]]).collect();
         (inner_s, inner_w)
@@ -778,7 +778,7 @@ fn stiff_corrected_drag_is_stable_and_dissipative() {
             if k == 0 {
                 slip0 = slip;
             }
-            drag_kick(&ctx, tau, s, w, &as_.drag, &aw.drag, &v, (&mut ds0, &mut ds1), (&mut dw0, &mut dw1), &nb.sw, &nb.ws, Relative::Corrected { at_soil: &rs, at_water: &rw });
+            drag_kick(&DragPairs { ctx: &ctx, soil: s, water: w, soil_drag_total: &as_.drag, water_drag_total: &aw.drag, v: &v, sw: &nb.sw, ws: &nb.ws }, tau, DragChange { soil: (&mut ds0, &mut ds1), water: (&mut dw0, &mut dw1) }, Relative::Corrected { at_soil: &rs, at_water: &rw });
             for i in 0..s.pts.len() {
                 svx[i] += ds0[i];
                 svz[i] += ds1[i];

@@ -230,23 +230,33 @@ pub fn water_motion_at_particles(
     });
 }
 
+/// What the drag of a step acts between: the packed points, each particle's
+/// total drag coefficient from the force pass, the velocities kicked by every
+/// other force, and the soil→water and water→soil lists.
+#[derive(Clone, Copy)]
+pub struct DragPairs<'a> {
+    pub ctx: &'a Ctx<'a>,
+    pub soil: &'a PointSet<SoilPoint>,
+    pub water: &'a PointSet<WaterPoint>,
+    pub soil_drag_total: &'a [f64],
+    pub water_drag_total: &'a [f64],
+    pub v: &'a DragVelocities<'a>,
+    pub sw: &'a crate::neighbours::Neighbours,
+    pub ws: &'a crate::neighbours::Neighbours,
+}
+
+/// The velocity changes the drag computes [m/s]: (x, z) of each soil and
+/// each water particle.
+pub struct DragChange<'a> {
+    pub soil: (&'a mut [f64], &'a mut [f64]),
+    pub water: (&'a mut [f64], &'a mut [f64]),
+}
+
 /// Velocity changes of one semi-implicit drag update over τ, gathered pair by
 /// pair from both sides (real particles only; ghosts exchange no drag).
-#[allow(clippy::too_many_arguments)]
-pub fn drag_kick(
-    ctx: &Ctx,
-    tau: f64,
-    soil: &PointSet<SoilPoint>,
-    water: &PointSet<WaterPoint>,
-    soil_drag_total: &[f64],
-    water_drag_total: &[f64],
-    v: &DragVelocities,
-    soil_dv: (&mut [f64], &mut [f64]),
-    water_dv: (&mut [f64], &mut [f64]),
-    sw: &crate::neighbours::Neighbours,
-    ws: &crate::neighbours::Neighbours,
-    relative: Relative,
-) {
+pub fn drag_kick(pairs: &DragPairs<'_>, tau: f64, out: DragChange<'_>, relative: Relative) {
+    let DragPairs { ctx, soil, water, soil_drag_total, water_drag_total, v, sw, ws } = *pairs;
+    let DragChange { soil: soil_dv, water: water_dv } = out;
     // relative velocity of the pair (the same value from both sides)
     let dv = |i: usize, a: usize| match relative {
         Relative::Raw => (v.water_vx[a] - v.soil_vx[i], v.water_vz[a] - v.soil_vz[i]),
@@ -374,23 +384,9 @@ impl DragRefine {
     /// (velocities `v` already kicked by every other force) towards the
     /// backward-Euler solution, until the preconditioned residual is below
     /// `tol_m_s` or after `max_iterations`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn solve(
-        &mut self,
-        ctx: &Ctx,
-        tau: f64,
-        soil: &PointSet<SoilPoint>,
-        water: &PointSet<WaterPoint>,
-        soil_drag_total: &[f64],
-        water_drag_total: &[f64],
-        v: &DragVelocities,
-        soil_dv: (&mut [f64], &mut [f64]),
-        water_dv: (&mut [f64], &mut [f64]),
-        sw: &crate::neighbours::Neighbours,
-        ws: &crate::neighbours::Neighbours,
-        tol_m_s: f64,
-        max_iterations: usize,
-    ) {
+    pub fn solve(&mut self, pairs: &DragPairs<'_>, tau: f64, out: DragChange<'_>, tol_m_s: f64, max_iterations: usize) {
+        let DragPairs { ctx, soil, water, soil_drag_total, water_drag_total, v, sw, ws } = *pairs;
+        let DragChange { soil: soil_dv, water: water_dv } = out;
         let (ns, nw) = (soil.pts.len(), water.pts.len());
         let n = ns + nw;
         for b in [&mut self.m, &mut self.d, &mut self.vx, &mut self.vz, &mut self.rx, &mut self.rz, &mut self.zx, &mut self.zz, &mut self.px, &mut self.pz, &mut self.qx, &mut self.qz] {

@@ -13,26 +13,24 @@
 //! eigenvalue of L falls from 0.85 to 0.6.
 
 use super::points::{Ctx, HasCorrection, HasVel, PointSet};
+use crate::tensor::Sym2;
 use rayon::prelude::*;
 
 const LAMBDA_FULL: f64 = 0.85;
 const LAMBDA_NONE: f64 = 0.6;
 
-/// M from L = [l11, l12, l22], blended to I where L is poorly conditioned.
+/// M from L, blended to I where L is poorly conditioned.
 #[inline]
-pub fn correction_from(l: [f64; 3]) -> [f64; 3] {
-    let (a, b, c) = (l[0], l[1], l[2]);
-    let mean = 0.5 * (a + c);
-    let dev = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+pub fn correction_from(l: Sym2) -> Sym2 {
+    let (mean, dev) = l.mean_and_deviation();
     let lmin = mean - dev;
     let t = ((lmin - LAMBDA_NONE) / (LAMBDA_FULL - LAMBDA_NONE)).clamp(0.0, 1.0);
     let beta = t * t * (3.0 - 2.0 * t);
     if beta == 0.0 {
-        return [1.0, 0.0, 1.0];
+        return Sym2::IDENTITY;
     }
-    let det = a * c - b * b;
-    let inv = [c / det, -b / det, a / det];
-    [beta * inv[0] + (1.0 - beta), beta * inv[1], beta * inv[2] + (1.0 - beta)]
+    let inv = l.inverse();
+    Sym2 { xx: beta * inv.xx + (1.0 - beta), xz: beta * inv.xz, zz: beta * inv.zz + (1.0 - beta) }
 }
 
 /// Computes M for the real points of `set` (neighbours: `set` and `ghost`), then
@@ -60,14 +58,14 @@ pub fn update<P: HasCorrection + HasVel + Copy + Send + Sync>(
                 l[2] += f * dz * dz;
             };
             list.each(a, &set.pts, &ghost.pts, pa.x(), pa.z(), r2max, |_, _, pb, dx, dz, r2| add(pb, dx, dz, r2));
-            correction_from(l)
+            correction_from(l.into()).array()
         }));
     }
     set.pts.par_iter_mut().zip(scratch.par_iter()).with_min_len(2048).for_each(|(p, m)| p.set_m(*m));
     let real = &set.pts;
     ghost.pts.par_iter_mut().with_min_len(2048).for_each(|g| {
         let m = real.get(g.src()).map_or([1.0, 0.0, 1.0], |r| r.m());
-        g.set_m(super::walls::transform_sym(&mirrors[g.mirror()].q, m));
+        g.set_m(mirrors[g.mirror()].q.congruence(m.into()).array());
     });
 }
 
@@ -77,13 +75,13 @@ mod tests {
 
     #[test]
     fn inverse_in_the_bulk_identity_at_a_free_surface() {
-        let m = correction_from([0.9638, 0.0, 0.9638]);
+        let m = correction_from([0.9638, 0.0, 0.9638].into()).array();
         assert!((m[0] * 0.9638 - 1.0).abs() < 1e-12 && m[1] == 0.0);
         let l = [0.98, 0.05, 0.95];
-        let m = correction_from(l);
+        let m = correction_from(l.into()).array();
         // M L = I
         assert!((m[0] * l[0] + m[1] * l[1] - 1.0).abs() < 1e-12);
         assert!((m[0] * l[1] + m[1] * l[2]).abs() < 1e-12);
-        assert_eq!(correction_from([0.5, 0.0, 0.96]), [1.0, 0.0, 1.0]);
+        assert_eq!(correction_from([0.5, 0.0, 0.96].into()), Sym2::IDENTITY);
     }
 }

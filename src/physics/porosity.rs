@@ -12,6 +12,7 @@
 
 use super::points::{Ctx, PointSet, SoilPoint, WaterPoint};
 use crate::neighbours::Neighbours;
+use crate::tensor::Sym2;
 use rayon::prelude::*;
 
 /// Coverage below which water is taken as free (n = 1), and above which the
@@ -32,10 +33,9 @@ const MOMENT_FLOOR: f64 = 0.2;
 
 /// Inverse of a symmetric 2×2 moment matrix with its eigenvalues floored.
 #[inline]
-pub fn floored_inverse(l: [f64; 3]) -> [f64; 3] {
-    let (a, b, c) = (l[0], l[1], l[2]);
-    let mean = 0.5 * (a + c);
-    let dev = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+pub fn floored_inverse(l: Sym2) -> Sym2 {
+    let (a, b, c) = (l.xx, l.xz, l.zz);
+    let (mean, dev) = l.mean_and_deviation();
     let floor = MOMENT_FLOOR * 0.964;
     let (l1, l2) = ((mean + dev).max(floor), (mean - dev).max(floor));
     // eigenvector of l1: (b, l1 − a) or (l1 − c, b)
@@ -45,7 +45,7 @@ pub fn floored_inverse(l: [f64; 3]) -> [f64; 3] {
     ez /= norm;
     // G = (1/l1) e eᵀ + (1/l2) (I − e eᵀ)
     let (i1, i2) = (1.0 / l1, 1.0 / l2);
-    [i2 + (i1 - i2) * ex * ex, (i1 - i2) * ex * ez, i2 + (i1 - i2) * ez * ez]
+    Sym2 { xx: i2 + (i1 - i2) * ex * ex, xz: (i1 - i2) * ex * ez, zz: i2 + (i1 - i2) * ez * ez }
 }
 
 /// Porosity n_a, the real-soil coverage S_a and the inverse soil moment matrix
@@ -90,7 +90,7 @@ pub fn water_porosity(
         *s_out = real;
         *chi = if den > 0.0 { blend(den) } else { 0.0 };
         *n_out = if den > 0.0 { 1.0 - *chi * (1.0 - num / den) } else { 1.0 };
-        *g_out = floored_inverse(l);
+        *g_out = floored_inverse(l.into()).array();
     });
 }
 
@@ -132,12 +132,12 @@ mod tests {
     #[test]
     fn floored_inverse_is_the_inverse_when_well_conditioned() {
         for l in [[0.964, 0.0, 0.964], [0.8, 0.1, 0.5], [0.5, -0.2, 0.9], [0.3, 0.0, 0.9]] {
-            let g = floored_inverse(l);
+            let g = floored_inverse(l.into()).array();
             let p = [g[0] * l[0] + g[1] * l[1], g[0] * l[1] + g[1] * l[2], g[1] * l[1] + g[2] * l[2]];
             assert!((p[0] - 1.0).abs() < 1e-12 && p[1].abs() < 1e-12 && (p[2] - 1.0).abs() < 1e-12, "{l:?} → {p:?}");
         }
         // no soil around: bounded
-        let g = floored_inverse([0.0, 0.0, 0.0]);
+        let g = floored_inverse([0.0, 0.0, 0.0].into()).array();
         assert!(g[0].is_finite() && g[0] > 0.0 && g[1] == 0.0);
     }
 }

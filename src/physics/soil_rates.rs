@@ -23,23 +23,34 @@ use super::points::{corrected_own, corrected_pair, Ctx, PointSet, SoilParams, So
 use crate::neighbours::Neighbours;
 use rayon::prelude::*;
 
+/// Inputs of [`soil_forces`]: the soil's points and ghosts with its list,
+/// the out-of-plane stress, the undrained soil's excess pore pressure (empty
+/// otherwise), and the water's (points, ghosts, soil→water list) when the
+/// scene has water particles.
+#[derive(Clone, Copy)]
+pub struct SoilForcesIn<'a> {
+    pub ctx: &'a Ctx<'a>,
+    pub sp: &'a SoilParams,
+    pub soil: &'a PointSet<SoilPoint>,
+    pub ghost: &'a PointSet<SoilPoint>,
+    pub shh: &'a [f64],
+    pub excess: &'a [f64],
+    pub ss: &'a Neighbours,
+    pub water: Option<((&'a PointSet<WaterPoint>, &'a PointSet<WaterPoint>), &'a Neighbours)>,
+}
+
+/// Outputs of [`soil_forces`], per soil particle: acceleration [m/s²] and total drag coefficient.
+pub struct SoilForcesOut<'a> {
+    pub ax: &'a mut [f64],
+    pub az: &'a mut [f64],
+    pub drag_total: &'a mut [f64],
+}
+
 /// Momentum rate of every real soil particle and its total drag coefficient.
-/// `excess` is the undrained soil's excess pore pressure (empty otherwise).
-#[allow(clippy::too_many_arguments)]
-pub fn soil_forces(
-    ctx: &Ctx,
-    sp: &SoilParams,
-    soil: &PointSet<SoilPoint>,
-    ghost: &PointSet<SoilPoint>,
-    water: Option<(&PointSet<WaterPoint>, &PointSet<WaterPoint>)>,
-    shh: &[f64],
-    excess: &[f64],
-    ax: &mut [f64],
-    az: &mut [f64],
-    drag_total: &mut [f64],
-    ss: &Neighbours,
-    sw: Option<&Neighbours>,
-) {
+pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
+    let SoilForcesIn { ctx, sp, soil, ghost, shh, excess, ss, water } = *e;
+    let (water, sw) = (water.map(|(w, _)| w), water.map(|(_, l)| l));
+    let SoilForcesOut { ax, az, drag_total } = out;
     let k = ctx.kernel;
     let r2max = k.support_sq;
     let h = k.h;
@@ -164,8 +175,8 @@ pub fn soil_strain_rates(
                     // free-slip image Q v, the normal ones the no-slip image:
                     // L = Σ A [(Q v − v_i) ⊗ g + (V v − Q v) ⊗ (n n·g)], n nᵀ = (I − Q)/2.
                     let src = &soil.pts[pj.src as usize];
-                    let q = &m.q;
-                    let (fx, fz) = (q[0] * src.vx + q[1] * src.vz, q[2] * src.vx + q[3] * src.vz);
+                    let (fx, fz) = m.q.apply(src.vx, src.vz);
+                    let q = &m.q.0;
                     let (nx, nz) = (0.5 * ((1.0 - q[0]) * gx - q[1] * gz), 0.5 * (-q[2] * gx + (1.0 - q[3]) * gz));
                     let (ax_, az_) = (fx - pi.vx, fz - pi.vz);
                     let (bx, bz) = (pj.vx - fx, pj.vz - fz);
@@ -213,7 +224,7 @@ pub fn soil_strain_rates(
             *dxz_o = rate[2];
             *dhh_o = rate[3];
             *lam_o = lambda;
-            *kgc_o = super::gradient_correction::correction_from(l);
+            *kgc_o = super::gradient_correction::correction_from(l.into()).array();
         },
     );
 }

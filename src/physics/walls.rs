@@ -30,18 +30,19 @@ use super::eos::Tait;
 use super::points::{Ctx, SoilPoint, WaterPoint};
 use crate::scene::WallKind;
 use crate::structures::Polygon;
+use crate::tensor::{Mat2, Sym2};
 
 /// One mirror transform.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mirror {
-    /// Linear part of the position map (row major 2×2).
-    pub q: [f64; 4],
+    /// Linear part of the position map.
+    pub q: Mat2,
     /// Offset of the position map.
     pub o: [f64; 2],
     /// Velocity map.
-    pub v: [f64; 4],
+    pub v: Mat2,
     /// Tensor map (T' = P T Pᵀ).
-    pub p: [f64; 4],
+    pub p: Mat2,
     /// Sign of the ring weight w = 2π r across the mirror (−1 across the
     /// symmetry axis, so T = w σ and w p̃ are odd there and smooth through it).
     pub w_sign: f64,
@@ -51,42 +52,20 @@ pub struct Mirror {
     pub body: u32,
 }
 
-const IDENTITY: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
-
 /// No body / no mirror.
 pub const NONE: u32 = u32::MAX;
-
-#[inline(always)]
-fn mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
-    [a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]]
-}
-
-#[inline(always)]
-fn apply(a: &[f64; 4], x: f64, z: f64) -> (f64, f64) {
-    (a[0] * x + a[1] * z, a[2] * x + a[3] * z)
-}
-
-/// P S Pᵀ for a symmetric tensor S = [s11, s12, s22].
-#[inline(always)]
-pub fn transform_sym(p: &[f64; 4], s: [f64; 3]) -> [f64; 3] {
-    let (a, b, c, d) = (p[0], p[1], p[2], p[3]);
-    let (s11, s12, s22) = (s[0], s[1], s[2]);
-    // P S = [[a s11 + b s12, a s12 + b s22], [c s11 + d s12, c s12 + d s22]]
-    let (m11, m12, m21, m22) = (a * s11 + b * s12, a * s12 + b * s22, c * s11 + d * s12, c * s12 + d * s22);
-    [m11 * a + m12 * b, m11 * c + m12 * d, m21 * c + m22 * d]
-}
 
 impl Mirror {
     /// Reflection across the line through `p0` with unit normal `n`.
     pub fn reflection(p0: [f64; 2], n: [f64; 2], no_slip: bool) -> Self {
-        let q = [1.0 - 2.0 * n[0] * n[0], -2.0 * n[0] * n[1], -2.0 * n[0] * n[1], 1.0 - 2.0 * n[1] * n[1]];
+        let q = Mat2([1.0 - 2.0 * n[0] * n[0], -2.0 * n[0] * n[1], -2.0 * n[0] * n[1], 1.0 - 2.0 * n[1] * n[1]]);
         let d = 2.0 * (p0[0] * n[0] + p0[1] * n[1]);
         let o = [d * n[0], d * n[1]];
         Self {
             q,
             o,
-            v: if no_slip { [-1.0, 0.0, 0.0, -1.0] } else { q },
-            p: if no_slip { IDENTITY } else { q },
+            v: if no_slip { Mat2::MINUS_IDENTITY } else { q },
+            p: if no_slip { Mat2::IDENTITY } else { q },
             w_sign: 1.0,
             u: [0.0, 0.0],
             body: NONE,
@@ -100,21 +79,21 @@ impl Mirror {
 
     /// Point reflection through `c` (a convex corner).
     pub fn point(c: [f64; 2], no_slip: bool) -> Self {
-        let q = [-1.0, 0.0, 0.0, -1.0];
-        Self { q, o: [2.0 * c[0], 2.0 * c[1]], v: [-1.0, 0.0, 0.0, -1.0], p: if no_slip { IDENTITY } else { q }, w_sign: 1.0, u: [0.0, 0.0], body: NONE }
+        let q = Mat2::MINUS_IDENTITY;
+        Self { q, o: [2.0 * c[0], 2.0 * c[1]], v: Mat2::MINUS_IDENTITY, p: if no_slip { Mat2::IDENTITY } else { q }, w_sign: 1.0, u: [0.0, 0.0], body: NONE }
     }
 
     /// This mirror applied after `first`.
     pub fn after(&self, first: &Mirror) -> Self {
-        let (ox, oz) = apply(&self.q, first.o[0], first.o[1]);
+        let (ox, oz) = self.q.apply(first.o[0], first.o[1]);
         Self {
-            q: mul(&self.q, &first.q),
+            q: self.q.mul(&first.q),
             o: [ox + self.o[0], oz + self.o[1]],
-            v: mul(&self.v, &first.v),
-            p: mul(&self.p, &first.p),
+            v: self.v.mul(&first.v),
+            p: self.p.mul(&first.p),
             w_sign: self.w_sign * first.w_sign,
             u: {
-                let (a, b) = apply(&self.v, first.u[0], first.u[1]);
+                let (a, b) = self.v.apply(first.u[0], first.u[1]);
                 [a + self.u[0], b + self.u[1]]
             },
             body: if self.body != NONE { self.body } else { first.body },
@@ -123,20 +102,20 @@ impl Mirror {
 
     #[inline(always)]
     pub fn position(&self, x: f64, z: f64) -> (f64, f64) {
-        let (a, b) = apply(&self.q, x, z);
+        let (a, b) = self.q.apply(x, z);
         (a + self.o[0], b + self.o[1])
     }
 
     #[inline(always)]
     pub fn velocity(&self, vx: f64, vz: f64) -> (f64, f64) {
-        let (a, b) = apply(&self.v, vx, vz);
+        let (a, b) = self.v.apply(vx, vz);
         (a + self.u[0], b + self.u[1])
     }
 
     /// The same wall moving at velocity `vb`: the relative velocity is reflected,
     /// v' − vb = V (v − vb).
     pub fn moving(mut self, vb: [f64; 2]) -> Self {
-        let (a, b) = apply(&self.v, vb[0], vb[1]);
+        let (a, b) = self.v.apply(vb[0], vb[1]);
         self.u = [vb[0] - a, vb[1] - b];
         self
     }
@@ -288,7 +267,7 @@ impl Walls {
         let body = self.polygons[k].body;
         // a mirror of nothing: velocity, gradient and correction of a wall
         // particle are set where its fields are interpolated
-        self.mirrors.push(Mirror { q: [0.0; 4], o: [0.0; 2], v: [0.0; 4], p: [0.0; 4], w_sign: 1.0, u: [0.0, 0.0], body });
+        self.mirrors.push(Mirror { q: Mat2([0.0; 4]), o: [0.0; 2], v: Mat2([0.0; 4]), p: Mat2([0.0; 4]), w_sign: 1.0, u: [0.0, 0.0], body });
         self.wall_mirror.push(true);
         let m = (self.mirrors.len() - 1) as u32;
         let poly = &mut self.polygons[k];
@@ -398,8 +377,8 @@ impl Walls {
         (g.vx, g.vz) = mi.velocity(p.vx, p.vz);
         g.src = src;
         g.mirror = m;
-        [g.m11, g.m12, g.m22] = transform_sym(&mi.q, [p.m11, p.m12, p.m22]);
-        [g.g11, g.g12, g.g22] = transform_sym(&mi.q, [p.g11, p.g12, p.g22]);
+        [g.m11, g.m12, g.m22] = mi.q.congruence(Sym2 { xx: p.m11, xz: p.m12, zz: p.m22 }).array();
+        [g.g11, g.g12, g.g22] = mi.q.congruence(Sym2 { xx: p.g11, xz: p.g12, zz: p.g22 }).array();
         let ring = ring_scale(mp, p.x, g.x);
         g.w *= ring;
         g.m *= ring;
@@ -439,8 +418,8 @@ impl Walls {
         (g.vx, g.vz) = mi.velocity(p.vx, p.vz);
         g.src = src;
         g.mirror = m;
-        [g.m11, g.m12, g.m22] = transform_sym(&mi.q, [p.m11, p.m12, p.m22]);
-        [g.txx, g.txz, g.tzz] = transform_sym(&mi.p, [p.txx, p.txz, p.tzz]);
+        [g.m11, g.m12, g.m22] = mi.q.congruence(Sym2 { xx: p.m11, xz: p.m12, zz: p.m22 }).array();
+        [g.txx, g.txz, g.tzz] = mi.p.congruence(Sym2 { xx: p.txx, xz: p.txz, zz: p.tzz }).array();
         let ring = ring_scale(mp, p.x, g.x);
         g.w *= ring;
         g.m *= ring;
@@ -652,8 +631,8 @@ mod tests {
         let (x, z) = d.position(0.2, 0.7);
         assert!((x - 0.7).abs() < 1e-12 && (z - 0.2).abs() < 1e-12);
         // shear changes sign under an axis reflection, tensors keep their trace
-        let t = transform_sym(&m.q, [1.0, 0.5, -2.0]);
-        assert_eq!(t, [1.0, -0.5, -2.0]);
+        let t = m.q.congruence(Sym2 { xx: 1.0, xz: 0.5, zz: -2.0 });
+        assert_eq!(t, Sym2 { xx: 1.0, xz: -0.5, zz: -2.0 });
     }
 
     #[test]

@@ -43,27 +43,13 @@ pub fn coupling(ctx: &Ctx, pa: &WaterPoint, pi: &SoilPoint, gx: f64, gz: f64) ->
 /// Momentum rate of every real water particle and its total drag coefficient.
 /// Water–water pairs in a half-pair sweep ([`crate::half_pairs`]): each pair
 /// force once, added to both particles.
-pub fn water_forces(
-    ctx: &Ctx,
-    wp: &WaterParams,
-    water: &PointSet<WaterPoint>,
-    ghost: &PointSet<WaterPoint>,
-    soil: Option<(&PointSet<SoilPoint>, &PointSet<SoilPoint>)>,
-    mirrors: &[super::walls::Mirror],
-    ax: &mut [f64],
-    az: &mut [f64],
-    drag_total: &mut [f64],
-    body_force: &mut [[f64; 2]],
-    body_of: &mut [u32],
-    ww: &Neighbours,
-    ws: Option<&Neighbours>,
-    cache: Option<&mut PairCache>,
-) {
-    let e = ForcesIn { ctx, wp, water, ghost, soil: soil.zip(ws), mirrors, ww };
+pub fn water_forces(e: &WaterForcesIn<'_>, out: WaterForcesOut<'_>, cache: Option<&mut PairCache>) {
+    let WaterForcesIn { ctx, wp, water, ww, .. } = *e;
+    let WaterForcesOut { ax, az, drag_total, body_force, body_of } = out;
     // The terms that are off for a whole run (plane strain: w̄ = 1; no viscosity;
     // no artificial pressure) are compiled out of the pair loop rather than
     // tested per pair.
-    let one: fn(&ForcesIn, Range<usize>, usize, &mut ForceAcc) = match (ctx.axisymmetric, wp.viscosity > 0.0, wp.ap_eps > 0.0) {
+    let one: fn(&WaterForcesIn, Range<usize>, usize, &mut ForceAcc) = match (ctx.axisymmetric, wp.viscosity > 0.0, wp.ap_eps > 0.0) {
         (false, false, false) => forces_on::<false, false, false>,
         (false, false, true) => forces_on::<false, false, true>,
         (false, true, false) => forces_on::<false, true, false>,
@@ -83,7 +69,7 @@ pub fn water_forces(
     for parity in 0..2 {
         let pairs = cache.as_deref_mut().map(|c| Slots { upper: &ww.upper, first: 0, data: &mut c.slots[..] });
         let acc: ForceAcc = (((&mut *ax, &mut *az), (&mut *drag_total, (&mut *body_force, &mut *body_of))), pairs);
-        sweep_phase(rows, parity, acc, &|range, base, acc: &mut ForceAcc| one(&e, range, base, acc));
+        sweep_phase(rows, parity, acc, &|range, base, acc: &mut ForceAcc| one(e, range, base, acc));
     }
     // the sweep sums forces: per unit mass
     (ax, az).into_par_iter().zip(water.pts.par_iter()).with_min_len(4096).for_each(|((x, z), p)| {
@@ -109,15 +95,28 @@ pub struct PairCache {
     pub slots: Vec<f64>,
 }
 
-/// Inputs of [`water_forces`].
-struct ForcesIn<'a> {
-    ctx: &'a Ctx<'a>,
-    wp: &'a WaterParams,
-    water: &'a PointSet<WaterPoint>,
-    ghost: &'a PointSet<WaterPoint>,
-    soil: Option<((&'a PointSet<SoilPoint>, &'a PointSet<SoilPoint>), &'a Neighbours)>,
-    mirrors: &'a [super::walls::Mirror],
-    ww: &'a Neighbours,
+/// Inputs of [`water_forces`]: the water's points and ghosts with its list,
+/// the soil's (points, ghosts, water→soil list) when the scene has soil.
+#[derive(Clone, Copy)]
+pub struct WaterForcesIn<'a> {
+    pub ctx: &'a Ctx<'a>,
+    pub wp: &'a WaterParams,
+    pub water: &'a PointSet<WaterPoint>,
+    pub ghost: &'a PointSet<WaterPoint>,
+    pub soil: Option<((&'a PointSet<SoilPoint>, &'a PointSet<SoilPoint>), &'a Neighbours)>,
+    pub mirrors: &'a [super::walls::Mirror],
+    pub ww: &'a Neighbours,
+}
+
+/// Outputs of [`water_forces`], per water particle: acceleration [m/s²],
+/// total drag coefficient, and the force from a ghost-walled body's mirrored
+/// water with that body's index.
+pub struct WaterForcesOut<'a> {
+    pub ax: &'a mut [f64],
+    pub az: &'a mut [f64],
+    pub drag_total: &'a mut [f64],
+    pub body_force: &'a mut [[f64; 2]],
+    pub body_of: &'a mut [u32],
 }
 
 /// Pair force of water pair (a, b): F_ab = A_a A_b (w p̃|_a + w p̃|_b − 2 χ_a w p̂|_a + f^ϑ (w R|_a + w R|_b)) ∇W
@@ -182,7 +181,7 @@ fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
 /// (w̄ ≠ 1, hoop term); VISC: μ > 0; AP: artificial pressure on (ε > 0; with
 /// ε = 0 every R is 0).
 #[inline(always)]
-fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &ForcesIn, range: Range<usize>, base: usize, acc: &mut ForceAcc) {
+fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &WaterForcesIn, range: Range<usize>, base: usize, acc: &mut ForceAcc) {
     let (ctx, wp, water, ghost) = (e.ctx, e.wp, e.water, e.ghost);
     let k = ctx.kernel;
     let r2max = k.support_sq;
@@ -311,7 +310,7 @@ pub fn water_continuity(
         let lm = moments.map_or(*l, |m| m[a]);
         let full = full_support(0.5 * (lm[0] + lm[2]) / m0);
         *rho += dt * (d[0] + (1.0 + full * (inv_m0 - 1.0)) * d[1]);
-        *l = super::gradient_correction::correction_from(lm);
+        *l = super::gradient_correction::correction_from(lm.into()).array();
     });
 }
 
@@ -400,15 +399,14 @@ pub fn density_gradient(
         }
     }
     water.pts.par_iter_mut().zip(out.par_iter_mut().zip(moments.par_iter())).with_min_len(2048).for_each(|(p, (g, l))| {
-        let m = super::gradient_correction::correction_from(*l);
+        let m = super::gradient_correction::correction_from((*l).into()).array();
         let (gx, gz) = (g[0], g[1]);
         *g = [m[0] * gx + m[1] * gz, m[1] * gx + m[2] * gz];
         [p.gx, p.gz] = *g;
     });
     ghost.pts.par_iter_mut().with_min_len(2048).for_each(|g| {
         let [sx, sz] = out.get(g.src as usize).copied().unwrap_or([0.0, 0.0]);
-        let q = &mirrors[g.mirror as usize].q;
-        (g.gx, g.gz) = (q[0] * sx + q[1] * sz, q[2] * sx + q[3] * sz);
+        (g.gx, g.gz) = mirrors[g.mirror as usize].q.apply(sx, sz);
     });
 }
 

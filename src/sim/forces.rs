@@ -3,8 +3,8 @@
 use super::phases::{SoilPhase, WaterPhase};
 use super::{Simulation, StepError};
 use crate::particles::{Soil, Water};
-use crate::physics::soil_rates::soil_forces;
-use crate::physics::water_rates::water_forces;
+use crate::physics::soil_rates::{soil_forces, SoilForcesIn, SoilForcesOut};
+use crate::physics::water_rates::{water_forces, WaterForcesIn, WaterForcesOut};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -20,12 +20,14 @@ impl Simulation {
         if let Some(WaterPhase { state, params, pts, ghost }) = &mut self.water {
             let Water { ax, az, drag_total, ghost_force, ghost_body, .. } = state;
             let cache = self.cfg.pair_cache.then_some(&mut self.work.pair_cache);
-            water_forces(&ctx, params, pts, ghost, spts, mirrors, ax, az, drag_total, ghost_force, ghost_body, &nbr.ww, spts.map(|_| &nbr.ws), cache);
+            let e = WaterForcesIn { ctx: &ctx, wp: params, water: pts, ghost, soil: spts.map(|s| (s, &nbr.ws)), mirrors, ww: &nbr.ww };
+            water_forces(&e, WaterForcesOut { ax, az, drag_total, body_force: ghost_force, body_of: ghost_body }, cache);
         }
         let wpts = self.water.as_ref().map(|w| (&w.pts, &w.ghost));
         if let Some(SoilPhase { state, params, pts, ghost }) = &mut self.soil {
             let Soil { ax, az, drag_total, shh, excess_pore_pressure, .. } = state;
-            soil_forces(&ctx, params, pts, ghost, wpts, shh, excess_pore_pressure, ax, az, drag_total, &nbr.ss, wpts.map(|_| &nbr.sw));
+            let e = SoilForcesIn { ctx: &ctx, sp: params, soil: pts, ghost, shh, excess: excess_pore_pressure, ss: &nbr.ss, water: wpts.map(|w| (w, &nbr.sw)) };
+            soil_forces(&e, SoilForcesOut { ax, az, drag_total });
         }
         self.timers.rates_s += t0.elapsed().as_secs_f64();
     }

@@ -4,7 +4,7 @@
 use super::phases::{SoilPhase, WaterPhase};
 use super::{Phase, Simulation, StepError};
 use crate::particles::Soil;
-use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragVelocities, Relative};
+use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragVelocities, Relative};
 use crate::physics::drucker_prager::{invariants, moduli};
 use crate::physics::points::refresh_velocities;
 use crate::physics::soil_rates::{soil_strain_rates, SoilRatesOut, SoilStressIn};
@@ -84,10 +84,19 @@ impl Simulation {
                     }
                 }
             };
-            let (sd, wd) = (&s.state.drag_total, &w.state.drag_total);
-            drag_kick(&ctx, tau, &s.pts, &w.pts, sd, wd, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, relative);
+            let pairs = DragPairs {
+                ctx: &ctx,
+                soil: &s.pts,
+                water: &w.pts,
+                soil_drag_total: &s.state.drag_total,
+                water_drag_total: &w.state.drag_total,
+                v: &v,
+                sw: &nb.sw,
+                ws: &nb.ws,
+            };
+            drag_kick(&pairs, tau, DragChange { soil: (d0, d1), water: (d2, d3) }, relative);
             if let Some((tol, iterations)) = self.cfg.drag_refine {
-                self.work.drag.solve(&ctx, tau, &s.pts, &w.pts, sd, wd, &v, (d0, d1), (d2, d3), &nb.sw, &nb.ws, tol, iterations);
+                self.work.drag.solve(&pairs, tau, DragChange { soil: (d0, d1), water: (d2, d3) }, tol, iterations);
             }
         }
         let add = |vx: &mut [f64], vz: &mut [f64], a: &[f64], b: &[f64]| {

@@ -92,8 +92,17 @@ fn verify_quick_dam_break_writes_the_report() {
     assert!(csv.starts_with("case,Δd [m],particles,steps,wall [s],particle-steps/s,error measure,error value,tolerance,pass"));
     assert_eq!(csv.lines().count(), 2);
     assert!(std::fs::read_to_string(out.join("verify.md")).unwrap().contains("## dam_break"));
-    let png = std::fs::read(out.join("dam_break.png")).expect("plot written (needs DejaVu Sans: the system's, or MUDLINE_FONT)");
-    assert_eq!(&png[1..4], b"PNG");
+    #[cfg(feature = "cli")]
+    {
+        let png = std::fs::read(out.join("dam_break.png")).expect("plot written (needs DejaVu Sans: the system's, or MUDLINE_FONT)");
+        assert_eq!(&png[1..4], b"PNG");
+    }
+    // without the plotting crate the report says the plot was not written
+    #[cfg(not(feature = "cli"))]
+    {
+        assert!(!out.join("dam_break.png").exists());
+        assert_eq!(report.skipped, [("dam_break (plot)".to_string(), mudline::verify::PLOT_NEEDS_CLI.to_string())]);
+    }
     assert!(out.join("dam_break/dd_0.04/series.csv").is_file());
     std::fs::remove_dir_all(&out).ok();
 }

@@ -1,8 +1,9 @@
 //! Verification runner: every registered [`Case`] is run at several
 //! resolutions, its error measure computed against its reference, and the
 //! results written to `DIR/verify.md`, `DIR/verify.csv` and one PNG per case
-//! (SPH curves against the reference), plus each run's `series.csv` under
-//! `DIR/<case>/dd_<Δd>/`.
+//! (SPH curves against the reference; drawn with the `cli` feature, which
+//! brings plotters, else listed as not written), plus each run's `series.csv`
+//! under `DIR/<case>/dd_<Δd>/`.
 //!
 //! A case is a scene file, a list of spacings (coarsest first), an optional
 //! end time, one or more error measures with their tolerances, and an
@@ -25,6 +26,7 @@
 //! line names every dropped resolution.
 
 pub mod cases;
+#[cfg(feature = "cli")]
 pub mod plot;
 
 use crate::output::{self, RunOptions, Series};
@@ -238,7 +240,7 @@ pub fn run_all(opts: &VerifyOptions, mut log: impl FnMut(&str)) -> Result<Report
         }
         let runs: Vec<&RunResult> = report.results.iter().filter(|r| r.case == case.name).collect();
         let png = opts.out_dir.join(format!("{}.png", case.name));
-        if let Err(e) = plot::plot_case(&case, &runs, &png) {
+        if let Err(e) = plot_case(&case, &runs, &png) {
             log(&format!("{}: plot not written: {e}", case.name));
             report.skipped.push((format!("{} (plot)", case.name), e));
         }
@@ -247,6 +249,22 @@ pub fn run_all(opts: &VerifyOptions, mut log: impl FnMut(&str)) -> Result<Report
     write_markdown(&report, opts, &opts.out_dir.join("verify.md"))?;
     Ok(report)
 }
+
+/// The case's PNG ([`plot::plot_case`]).
+#[cfg(feature = "cli")]
+fn plot_case(case: &Case, runs: &[&RunResult], png: &Path) -> Result<(), String> {
+    plot::plot_case(case, runs, png)
+}
+
+/// Without the `cli` feature there is no plotting crate: the plot is reported
+/// as not written, the rest of the report is the same.
+#[cfg(not(feature = "cli"))]
+fn plot_case(_case: &Case, _runs: &[&RunResult], _png: &Path) -> Result<(), String> {
+    Err(PLOT_NEEDS_CLI.into())
+}
+
+/// Why a build without the `cli` feature writes no PNG.
+pub const PLOT_NEEDS_CLI: &str = "built without the cli feature (plotters), which draws the plots";
 
 fn run_case(case: &Case, scene_path: &Path, dd: f64, out_dir: &Path) -> RunResult {
     let mut r = RunResult {

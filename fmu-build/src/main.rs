@@ -164,11 +164,10 @@ fn run(args: Args) -> Result<(), String> {
             build_portable(&root, &target)?;
         } else {
             let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-            // with fmu-build selected too, features unify as in `cargo run -p
-            // fmu-build`, so the library built for it is reused, not rebuilt
-            eprintln!("fmu-build: cargo build --release --lib -p mudline -p fmu-build");
+            eprintln!("fmu-build: cargo build {}", NATIVE_BUILD.join(" "));
             let status = Command::new(cargo)
-                .args(["build", "--release", "--lib", "-p", "mudline", "-p", "fmu-build"])
+                .arg("build")
+                .args(NATIVE_BUILD)
                 .current_dir(&root)
                 .status()
                 .map_err(|e| format!("cannot run cargo: {e}"))?;
@@ -228,6 +227,16 @@ fn pack(out: &Path, files: &[(String, Vec<u8>, u32)]) -> Result<(), String> {
     zip.finish().map_err(|e| format!("{}: {e}", out.display()))?;
     Ok(())
 }
+
+/// The arguments of `cargo zigbuild` that build the FMU's binary:
+/// the library without mudline's default `cli` feature (the command line's
+/// and the verification plots' crates), so it depends on the solver and the
+/// FMI layer only.
+const LIB_BUILD: &[&str] = &["--release", "--lib", "-p", "mudline", "--no-default-features"];
+/// The native build selects fmu-build too: features then unify as in `cargo
+/// run -p fmu-build` (whose dependency on mudline has no default features),
+/// so the library built for it is reused, not rebuilt.
+const NATIVE_BUILD: &[&str] = &["--release", "--lib", "-p", "mudline", "--no-default-features", "-p", "fmu-build"];
 
 /// The binary's target: x86_64 Linux with glibc 2.17 (Rust's own minimum for
 /// the target), so the FMU loads on distributions from 2014 on.
@@ -307,14 +316,16 @@ fn build_portable(root: &Path, target: &Path) -> Result<(), String> {
         std::fs::set_permissions(&front, std::fs::Permissions::from_mode(0o755))
             .map_err(|e| format!("{}: {e}", front.display()))?;
     }
-    eprintln!("fmu-build: cargo zigbuild --release --lib -p mudline --target {ZIG_TRIPLE}");
+    eprintln!("fmu-build: cargo zigbuild {} --target {ZIG_TRIPLE}", LIB_BUILD.join(" "));
     let mut path = std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()).collect::<Vec<_>>();
     if let Some(dir) = cargo.parent().filter(|d| !d.as_os_str().is_empty()) {
         path.insert(0, dir.to_path_buf());
     }
     run_ok(
         Command::new(&zigbuild)
-            .args(["zigbuild", "--release", "--lib", "-p", "mudline", "--target", ZIG_TRIPLE])
+            .arg("zigbuild")
+            .args(LIB_BUILD)
+            .args(["--target", ZIG_TRIPLE])
             .current_dir(root)
             .env("CARGO_TARGET_DIR", target)
             .env("CARGO_ZIGBUILD_ZIG_COMMAND", &front)
@@ -357,5 +368,77 @@ fn platform() -> Result<(&'static str, &'static str, &'static str), String> {
         ("macos", "x86_64") | ("macos", "aarch64") => Ok(("libmudline.dylib", "darwin64", "dylib")),
         ("windows", "x86_64") => Ok(("mudline.dll", "win64", "dll")),
         _ => Err(format!("no FMI 2.0 platform folder for {os}/{arch}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Crates of the command line (clap, indicatif and theirs), of the
+    /// verification plots (plotters and its image and font stack) and of VTK
+    /// I/O, none of which the FMU's binary may depend on.
+    const NOT_IN_FMU: &[&str] = &[
+        "clap", "clap_builder", "clap_derive", "indicatif", "console", "plotters", "plotters-backend",
+        "plotters-bitmap", "ab_glyph", "image", "png", "vtkio",
+    ];
+    /// The solver's and the FMI layer's own dependencies.
+    const SOLVER_AND_FMI: &[&str] =
+        &["rayon", "serde", "toml", "thiserror", "libm", "postcard", "crc32fast", "sha1_smol", "percent-encoding"];
+
+    /// mudline's package in `cargo tree` with the package selection and
+    /// feature flags of `build` (a cargo build's arguments): its features and
+    /// the names of every crate its normal dependencies reach.
+    fn mudline_tree(build: &[&str]) -> (Vec<String>, Vec<String>) {
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| env!("CARGO").into());
+        // cargo tree takes the selection and the features, not the profile or target kind
+        let selection = build.iter().filter(|a| !matches!(**a, "--release" | "--lib"));
+        let out = Command::new(cargo)
+            .args(["tree", "--offline", "--no-dedupe", "-e", "normal", "--prefix", "none", "-f", "{p}|{f}"])
+            .args(selection)
+            .current_dir(root())
+            .output()
+            .expect("run cargo tree");
+        assert!(out.status.success(), "cargo tree: {}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8(out.stdout).unwrap();
+        // one block per selected package, separated by a blank line
+        let block = text
+            .split("\n\n")
+            .find(|b| b.starts_with("mudline "))
+            .unwrap_or_else(|| panic!("no mudline root in cargo tree's output:\n{text}"));
+        let mut lines = block.lines().map(|l| l.split_once('|').unwrap_or((l, "")));
+        let (_, features) = lines.next().unwrap();
+        let features = features.split(',').filter(|f| !f.is_empty()).map(String::from).collect();
+        let names = lines.map(|(p, _)| p.split_whitespace().next().unwrap().to_string()).collect();
+        (features, names)
+    }
+
+    fn assert_fmu_dependencies(build: &[&str]) {
+        let (features, names) = mudline_tree(build);
+        assert!(!features.iter().any(|f| f == "cli"), "{build:?}: mudline's features {features:?}");
+        for c in NOT_IN_FMU {
+            assert!(!names.iter().any(|n| n == c), "{build:?}: the FMU's library depends on {c}");
+        }
+        for c in SOLVER_AND_FMI {
+            assert!(names.iter().any(|n| n == c), "{build:?}: {c} missing from {names:?}");
+        }
+    }
+
+    #[test]
+    fn the_fmu_binary_depends_on_the_solver_and_the_fmi_layer_only() {
+        // cargo tree takes the target without zig's glibc suffix
+        let target = ZIG_TRIPLE.split('.').next().unwrap();
+        assert_fmu_dependencies(&[LIB_BUILD, &["--target", target]].concat());
+        assert_fmu_dependencies(NATIVE_BUILD);
+    }
+
+    #[test]
+    fn the_default_features_bring_the_command_line_and_plots() {
+        // the check above would see these crates: they are there with the cli feature
+        let (features, names) = mudline_tree(&["-p", "mudline"]);
+        assert!(features.iter().any(|f| f == "cli"), "{features:?}");
+        for c in ["clap", "indicatif", "plotters"] {
+            assert!(names.iter().any(|n| n == c), "{c} missing from {names:?}");
+        }
     }
 }

@@ -155,6 +155,13 @@ pub struct SoilPoint {
     pub s_real: f64,
     /// Water pressure interpolated at the particle (Shepard) [Pa].
     pub p_bar: f64,
+    /// Drained and undrained soil: [`SoilParams::mixture`] at the particle,
+    /// (saturated density over the grains' apparent density, buoyancy per
+    /// unit grain mass); (1, 0) otherwise. Packed once per step: the still
+    /// water's density takes a `powf`, and the forces, contact and CFL
+    /// step each need it.
+    pub sat: f64,
+    pub buoy: f64,
     /// Kernel gradient correction M = L⁻¹ (symmetric: m11, m12, m22).
     pub m11: f64,
     pub m12: f64,

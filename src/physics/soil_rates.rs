@@ -92,7 +92,7 @@ pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
         if single {
             // the particle carries its pore water: buoyant weight, saturated inertia,
             // total hoop stress σ'θθ − p_e
-            let (saturated, buoyancy) = sp.mixture(pi.n, pi.z);
+            let (saturated, buoyancy) = (pi.sat, pi.buoy);
             az -= g * (1.0 - buoyancy);
             if axi {
                 ax -= (shh[i] - excess.get(i).copied().unwrap_or(0.0)) / (pi.rho * pi.x.abs().max(0.25 * ctx.spacing));

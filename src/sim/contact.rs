@@ -17,8 +17,8 @@ impl Simulation {
         let inertia = &mut self.work.f64s2;
         inertia.clear();
         if let Some(s) = self.soil.as_ref().filter(|s| s.params.drainage.single_phase()) {
-            let (st, sp) = (&s.state, &s.params);
-            inertia.extend((0..st.len()).map(|i| st.mass[i] * sp.mixture(st.porosity[i], st.z[i]).0));
+            // (the packed points are in the state's order, at its porosity and z)
+            inertia.extend(s.state.mass.iter().zip(&s.pts.pts).map(|(m, p)| m * p.sat));
         }
         let mut soil = self.soil.as_mut().map(|s| Particles {
             idx: &s.pts.idx,

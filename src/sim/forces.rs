@@ -68,7 +68,7 @@ impl Simulation {
                 .map(|(p, (ax, az))| {
                     let v = (p.vx * p.vx + p.vz * p.vz).sqrt();
                     let a = (ax * ax + az * az).sqrt();
-                    let cp = if kf > 0.0 { (p.c * p.c + kf / (p.n * p.rho * sp.mixture(p.n, p.z).0)).sqrt() } else { p.c };
+                    let cp = if kf > 0.0 { (p.c * p.c + kf / (p.n * p.rho * p.sat)).sqrt() } else { p.c };
                     (c * h / (cp + v)).min(0.25 * (h / a).sqrt())
                 })
                 .reduce(|| f64::INFINITY, f64::min);

@@ -40,10 +40,10 @@ impl SoilPhase {
             // P-wave speed, the artificial viscosity's (the CFL step adds the
             // undrained Kf/n: with it in the viscosity, a viscous 9–12 % of the
             // clay spudcan's resistance at 0.5 m/s vanished at rest)
+            let (sat, buoy) = sp.mixture(n, s.z[i]);
             let (sigma_xx, sigma_zz, c) = if sp.drainage.single_phase() {
                 let pe = s.excess_pore_pressure.get(i).copied().unwrap_or(0.0);
-                let (saturated, _) = sp.mixture(n, s.z[i]);
-                (s.sxx[i] - pe, s.szz[i] - pe, ((k + 4.0 * g / 3.0) / (rho * saturated)).sqrt())
+                (s.sxx[i] - pe, s.szz[i] - pe, ((k + 4.0 * g / 3.0) / (rho * sat)).sqrt())
             } else {
                 (s.sxx[i], s.szz[i], ((k + 4.0 * g / 3.0) / rho).sqrt())
             };
@@ -63,6 +63,8 @@ impl SoilPhase {
                 c,
                 s_real: s.water_sum[i],
                 p_bar: 0.0,
+                sat,
+                buoy,
                 m11: s.kgc[i][0],
                 m12: s.kgc[i][1],
                 m22: s.kgc[i][2],

@@ -130,9 +130,11 @@ impl Water {
         self.reorder(&keep_all_but(self.len(), leaving), &mut Vec::new(), &mut Vec::new());
         mass
     }
-    /// Reorders the state arrays into cell order (derived arrays are resized only).
+    /// Reorders the state arrays into cell order (derived arrays are resized
+    /// only, except the porosity: the mixture continuity rescales ρ by the
+    /// change of each particle's n_a, so its previous value must stay its own).
     pub fn reorder(&mut self, idx: &crate::grid::CellIndex, s: &mut Vec<f64>, u: &mut Vec<u32>) {
-        permute_fields!(self, idx, s, u; x, z, vx, vz, rho, mass);
+        permute_fields!(self, idx, s, u; x, z, vx, vz, rho, mass, porosity);
         idx.permute(&mut self.kgc, &mut Vec::new());
         self.resize_derived();
     }

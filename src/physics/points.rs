@@ -334,6 +334,11 @@ pub struct WaterParams {
     /// is divided by it, so a uniform compression changes ρ as it changes the
     /// soil's porosity (whose corrected divergence is exact).
     pub inv_lattice_divergence: f64,
+    /// Continuity of the mixture's volume flux (`water.continuity = "mixture"`):
+    /// the rate's velocity is v_mix = n_a v_a + (1 − n_a) ŝ(x_a) and its
+    /// density ρ̃, and the n_a update keeps ρ̃ (method.md §2.6).
+    #[serde(default)]
+    pub mixture_continuity: bool,
 }
 
 /// Parameters of the soil phase.

@@ -49,7 +49,12 @@ pub fn floored_inverse(l: [f64; 3]) -> [f64; 3] {
 }
 
 /// Porosity n_a, the real-soil coverage S_a and the inverse soil moment matrix
-/// at each water particle (x, z).
+/// at each water particle (x, z). With `keep_intrinsic` (the apparent
+/// densities ρ_a = n_a ρ̃_a, under the mixture continuity of method.md §2.6)
+/// each ρ_a is rescaled by n_a,new / n_a,old, so the intrinsic density ρ̃ and
+/// the pressure do not change when the soil moves past the particle: a
+/// particle leaving the soil takes its free-water volume m/ρ̃ at once, and
+/// only the divergence of the mixture's volume flux changes ρ̃.
 #[allow(clippy::too_many_arguments)]
 pub fn water_porosity(
     ctx: &Ctx,
@@ -62,10 +67,16 @@ pub fn water_porosity(
     coupling_g: &mut [[f64; 3]],
     mixture: &mut [f64],
     list: &Neighbours,
+    keep_intrinsic: Option<&mut [f64]>,
 ) {
     let k = ctx.kernel;
     let r2max = k.support_sq;
-    (porosity, s_real, coupling_g, mixture).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (n_out, s_out, g_out, chi))| {
+    let mut empty: [f64; 0] = [];
+    let (keep, rho) = match keep_intrinsic {
+        Some(r) => (true, r),
+        None => (false, &mut empty[..]),
+    };
+    let run = |(a, (n_out, s_out, g_out, chi)): (usize, (&mut f64, &mut f64, &mut [f64; 3], &mut f64)), rho: Option<&mut f64>| {
         let (xa, za) = (x[a], z[a]);
         let wa = ctx.ring(xa);
         let (mut num, mut den, mut real) = (0.0, 0.0, 0.0);
@@ -89,9 +100,20 @@ pub fn water_porosity(
         });
         *s_out = real;
         *chi = if den > 0.0 { blend(den) } else { 0.0 };
-        *n_out = if den > 0.0 { 1.0 - *chi * (1.0 - num / den) } else { 1.0 };
+        let n_new = if den > 0.0 { 1.0 - *chi * (1.0 - num / den) } else { 1.0 };
+        if let Some(r) = rho {
+            if *n_out > 0.0 {
+                *r *= n_new / *n_out;
+            }
+        }
+        *n_out = n_new;
         *g_out = floored_inverse(l);
-    });
+    };
+    if keep {
+        (porosity, s_real, coupling_g, mixture, rho).into_par_iter().enumerate().with_min_len(256).for_each(|(a, (n, s, g, c, r))| run((a, (n, s, g, c)), Some(r)));
+    } else {
+        (porosity, s_real, coupling_g, mixture).into_par_iter().enumerate().with_min_len(256).for_each(|(a, t)| run((a, t), None));
+    }
 }
 
 /// Real-water coverage S_i = Σ_a A_a W_ia at each soil particle, and the water

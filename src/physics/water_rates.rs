@@ -440,6 +440,9 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
     let c0_cov = wp.lattice_coverage;
     let c0 = wp.tait.c0;
     let delta_hc = wp.delta * h * c0;
+    // the density the velocity divergence acts on: ρ̃ under the mixture
+    // continuity (the points' velocities are then v_mix), else ρ = n ρ̃
+    let dens = |p: &WaterPoint| if wp.mixture_continuity { p.rho_i } else { p.rho };
     let (rate_acc, l_acc) = acc;
     let own_l = e.moments.is_none();
     for a in range {
@@ -475,7 +478,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
                 c = -delta_hc * 0.5 * (pa.n + pb.n) * psi * f * r2 * inv_r2e;
             }
             d += pb.area * c;
-            dv += pb.area * pa.rho * q;
+            dv += pb.area * dens(pa) * q;
             if own_l {
                 for (lk, x) in l.iter_mut().zip(ldx) {
                     *lk += pb.area * x;
@@ -484,7 +487,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             if !is_ghost {
                 let i = j - base;
                 rate_acc[i][0] -= pa.area * c;
-                rate_acc[i][1] += pa.area * pb.rho * q;
+                rate_acc[i][1] += pa.area * dens(pb) * q;
                 if own_l {
                     for (lk, x) in l_acc[i].iter_mut().zip(ldx) {
                         *lk += pa.area * x;
@@ -516,7 +519,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
         }
         if ctx.axisymmetric {
-            d -= pa.rho * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
+            d -= dens(pa) * pa.vx / pa.x.abs().max(0.25 * ctx.spacing);
         }
         let i = a - base;
         rate_acc[i][0] += d;
@@ -525,4 +528,22 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             *lk += x;
         }
     }
+}
+
+/// The mixture's volume-flux velocity at every real water particle,
+/// v_mix = n_a v_a + (1 − n_a) ŝ(x_a), ŝ the soil's Shepard velocity there
+/// (`at_water`, from [`super::darcy_drag::soil_motion_at_particles`]): the
+/// velocity the mixture continuity (method.md §2.6) takes the divergence of.
+/// Continuous across the soil surface where v_f itself jumps from the pore
+/// velocity to the free water's; v_a itself in free water (n_a = 1).
+pub fn mixture_velocity(porosity: &[f64], vx: &[f64], vz: &[f64], at_water: &[[f64; 2]], out_x: &mut [f64], out_z: &mut [f64]) {
+    (out_x, out_z).into_par_iter().enumerate().with_min_len(2048).for_each(|(a, (ox, oz))| {
+        let n = porosity[a];
+        if n >= 1.0 {
+            (*ox, *oz) = (vx[a], vz[a]);
+        } else {
+            *ox = n * vx[a] + (1.0 - n) * at_water[a][0];
+            *oz = n * vz[a] + (1.0 - n) * at_water[a][1];
+        }
+    });
 }

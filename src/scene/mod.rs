@@ -214,6 +214,18 @@ pub struct WaterSection {
     /// n δ h g / c0) and costs one neighbour sweep less.
     #[serde(default)]
     pub delta_sph_form: DeltaSphForm,
+    /// What the water's density rate is the divergence of (method.md §2.6):
+    /// "mixture" advances the intrinsic density ρ̃ by the divergence
+    /// of the mixture's volume flux, dρ̃/dt = −(ρ̃/n) ∇·(n v_f + (1 − n) v_s),
+    /// and n_a moving with the soil leaves ρ̃ unchanged; "water" advances the
+    /// apparent density n ρ̃ by −n ρ̃ ∇·v_f and takes ρ̃ = n ρ̃ / n_a with the
+    /// n_a of the particle's place, so a particle leaving the soil (n_a from
+    /// n to 1) must be compressed by the factor 1/n, which seals the soil
+    /// surface to outflow. "water" is the default: "mixture" moves the coarse
+    /// rest state of hydrostatic.toml (Δd 0.2 m, σ'zz 2.2 % → 3.0 % off
+    /// geostatic, tolerance 2 %).
+    #[serde(default)]
+    pub continuity: WaterContinuity,
     /// Fraction per step by which each density relaxes towards the value its
     /// neighbours' packing implies, ρ Σ_b A_b W_ab / C0 (C0 the coverage of the
     /// initial square lattice), where the kernel support is full. The
@@ -301,6 +313,15 @@ impl WaterSection {
         }
         level
     }
+}
+
+/// See [`WaterSection::continuity`].
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WaterContinuity {
+    Mixture,
+    #[default]
+    Water,
 }
 
 /// See [`WaterSection::delta_sph_form`].

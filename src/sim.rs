@@ -31,7 +31,7 @@ use crate::physics::points::{refresh_velocities, Ctx, PointSet, SoilParams, Soil
 use crate::physics::porosity::{soil_water_cover, water_porosity};
 use crate::physics::soil_rates::{soil_forces, soil_strain_rates, SoilRatesOut, SoilStressIn};
 use crate::physics::walls::{MirrorParams, Walls};
-use crate::physics::water_rates::{density_gradient, water_continuity, water_forces, PairCache};
+use crate::physics::water_rates::{density_gradient, mixture_velocity, water_continuity, water_forces, PairCache};
 use crate::scene::{Geometry, MotionSection, Scene, SceneError, ShapeSection};
 use crate::structures::body::SpudcanDims;
 use crate::structures::contact::{contact_force, ContactStep, Normal};
@@ -255,6 +255,7 @@ impl Simulation {
             packing_relax: w.packing_relaxation,
             lattice_coverage: kernel.lattice_coverage(dd),
             inv_lattice_divergence: 1.0 / kernel.lattice_divergence(dd),
+            mixture_continuity: w.continuity == crate::scene::WaterContinuity::Mixture && scene.soil.is_some(),
         });
         let soil = scene.soil.as_ref().map(|so| SoilParams {
             grain_density: so.grain_density_kg_m3,
@@ -764,6 +765,8 @@ impl Simulation {
                     &mut wa.coupling_g,
                     &mut wa.mixture,
                     &self.state.nbr.ws,
+                    // (not while the initial state is built, nor for a restored one)
+                    (self.cfg.water.is_some_and(|p| p.mixture_continuity) && self.state.step > 0).then_some(&mut wa.rho[..]),
                 ),
                 _ => {
                     wa.porosity.iter_mut().for_each(|n| *n = 1.0);
@@ -1158,10 +1161,26 @@ impl Simulation {
     fn advance_fields(&mut self, dt: f64) {
         let t0 = Instant::now();
         let ctx = self.cfg.ctx();
+        // mixture continuity: the divergence is of v_mix = n v_f + (1 − n) ŝ
+        let mut mixture = false;
+        if let (Some(s), Some(w), Some(sp), Some(wpts), true) =
+            (&self.state.soil, &self.state.water, &self.work.soil_pts, &self.work.water_pts, self.cfg.water.is_some_and(|p| p.mixture_continuity))
+        {
+            let v = DragVelocities { soil_vx: &s.vx, soil_vz: &s.vz, water_vx: &w.vx, water_vz: &w.vz };
+            let at_w = &mut self.work.soil_motion.1;
+            at_w.resize(w.len(), [0.0; 2]);
+            soil_motion_at_particles(sp, wpts, &v, &ctx.kernel, &self.state.nbr.ss, &self.state.nbr.ws, None, at_w);
+            let [_, _, bx, bz] = &mut self.work.dv;
+            bx.resize(w.len(), 0.0);
+            bz.resize(w.len(), 0.0);
+            mixture_velocity(&w.porosity, &w.vx, &w.vz, at_w, bx, bz);
+            mixture = true;
+        }
         if let (Some(w), Some(wp), Some(pts), Some(ghost)) =
             (&mut self.state.water, &self.cfg.water, &mut self.work.water_pts, &mut self.work.water_ghost)
         {
-            refresh_velocities(&mut pts.pts, &mut ghost.pts, &w.vx, &w.vz, &self.cfg.walls.mirrors);
+            let (vx, vz) = if mixture { (&self.work.dv[2][..], &self.work.dv[3][..]) } else { (&w.vx[..], &w.vz[..]) };
+            refresh_velocities(&mut pts.pts, &mut ghost.pts, vx, vz, &self.cfg.walls.mirrors);
             if wp.delta_linear {
                 density_gradient(&ctx, pts, ghost, &mut self.work.rho_grad, &mut self.work.corr, &self.cfg.walls.mirrors, &self.state.nbr.ww);
             }

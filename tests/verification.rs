@@ -13,7 +13,10 @@
 //!   (the level difference has then decayed to exp(−0.8) = 0.45 of δZ0 under
 //!   Darcy, so the window still tests the decay rate; the full 200 s run
 //!   belongs to `mudline verify`);
-//! - convergence: the consolidation error must fall as Δd halves (1.0 → 0.5 m).
+//! - convergence: the consolidation error must fall as Δd halves (1.0 → 0.5 m);
+//! - oedometer (Anura3D's benchmark, Δd = 0.1 m, to Tv = 2): RMS over the
+//!   column of (u − u_Terzaghi)/q, max over Tv = 0.126, 0.403, 0.848, 2.0,
+//!   ≤ 0.03; its error must fall as Δd halves (0.1 → 0.05 m).
 //!
 //! Tests whose physics misses its target are `#[ignore]`d with the measured
 //! value (run them with `cargo test --release --test verification -- --ignored`);
@@ -130,6 +133,36 @@ fn utube_error_falls_as_spacing_halves() {
     let (coarse, fine) = (utube(0.2), utube(0.1));
     let p = mudline::verify::observed_order(coarse.errors[0], fine.errors[0], 0.2, 0.1);
     eprintln!("U-tube error over 0–40 s {:.4} (Δd = 0.2 m) → {:.4} (Δd = 0.1 m): observed order {p:.2}", coarse.errors[0], fine.errors[0]);
+    assert!(fine.errors[0] < coarse.errors[0], "error did not fall: {:.4} → {:.4}", coarse.errors[0], fine.errors[0]);
+}
+
+/// Oedometer runs (Anura3D's benchmark, `oedometer.toml`) to Tv = 2,
+/// shared by the tests below (each runs once per test binary).
+fn oedometer(dd: f64) -> &'static mudline::verify::Evaluation {
+    static COARSE: OnceLock<mudline::verify::Evaluation> = OnceLock::new();
+    static FINE: OnceLock<mudline::verify::Evaluation> = OnceLock::new();
+    let cell = if dd == 0.1 { &COARSE } else if dd == 0.05 { &FINE } else { panic!("no cached run at Δd = {dd}") };
+    cell.get_or_init(|| run_case("oedometer", "oedometer.toml", dd, 1.5).0)
+}
+
+/// Oedometer at Δd = 0.1 m (ten particles over H): the RMS over the column
+/// of (u − u_Terzaghi)/q, max over Tv = 0.126, 0.403, 0.848, 2.0, within the
+/// issue's 0.03 for the load table and for the applied plate stress
+/// (measured 0.018 and 0.019; 0.020 at Δd 0.025 m in `mudline verify`).
+#[test]
+fn oedometer_coarse_within_3_percent() {
+    let ev = oedometer(0.1);
+    assert!(ev.errors[0] <= 0.03, "oedometer error at Δd = 0.1 m: {:.4} of q (tolerance 0.03): {}", ev.errors[0], ev.note);
+    assert!(ev.errors[1] <= 0.03, "oedometer error for the applied stress at Δd = 0.1 m: {:.4} of q (tolerance 0.03)", ev.errors[1]);
+}
+
+/// Convergence: the oedometer error falls when Δd is halved from 0.1 to 0.05 m.
+#[test]
+#[ignore = "misses target: error 0.0179 → 0.0303 of q from Δd 0.1 to 0.05 m (0.0196 at 0.025 m), target: falls (early-time excess in the top 15 cm at Tv = 0.126)"]
+fn oedometer_error_falls_as_spacing_halves() {
+    let (coarse, fine) = (oedometer(0.1), oedometer(0.05));
+    let p = mudline::verify::observed_order(coarse.errors[0], fine.errors[0], 0.1, 0.05);
+    eprintln!("oedometer error {:.4} (Δd = 0.1 m) → {:.4} (Δd = 0.05 m): observed order {p:.2}", coarse.errors[0], fine.errors[0]);
     assert!(fine.errors[0] < coarse.errors[0], "error did not fall: {:.4} → {:.4}", coarse.errors[0], fine.errors[0]);
 }
 

@@ -127,6 +127,33 @@ pub fn registry() -> Vec<Case> {
             evaluate: consolidation,
         },
         Case {
+            name: "oedometer",
+            description: "Oedometer after Anura3D's 1-D consolidation benchmark (H = 1 m, q = 10 kPa, E = 1 MPa, \
+                          ν = 0.3, n = 0.4, k = 0.01 m/s, Kw = 21.5 MPa) under a load plate, drained at the top \
+                          through 0.2 m of free water, undrained at the base: the excess pore pressure along the \
+                          column against Terzaghi with Biot storage at the benchmark's times Tv = 0.126, 0.403, \
+                          0.848, 2.0.",
+            scene_file: "oedometer.toml",
+            spacings_m: &[0.1, 0.05, 0.025],
+            end_time_s: None,
+            modify: None,
+            min_steps: None,
+            measures: &[
+                Measure {
+                    name: "max over Tv = 0.126, 0.403, 0.848, 2.0 of the RMS over the column's probes of \
+                           (u_sph − u_Terzaghi) / q, for the plate's load table",
+                    tolerance: 0.03,
+                },
+                Measure {
+                    name: "the same for the contact stress the plate applied (probe plate_stress: its lag behind \
+                           the load does not count)",
+                    tolerance: 0.03,
+                },
+            ],
+            reference_source: CONSOLIDATION_SOURCE,
+            evaluate: oedometer,
+        },
+        Case {
             name: "utube",
             description: "U-tube seepage (Wu et al. 2018, Section 6.1): the level difference between the \
                           two water columns decays through the soil plug as Darcy's law says. L is read \
@@ -442,6 +469,96 @@ fn consolidation(scene: &Scene, series: &Series) -> Result<Evaluation, String> {
             col.cv_m2_s(),
             col.undrained_ratio(),
             worst.0,
+            worst.1
+        ),
+    })
+}
+
+/// Time factors Tv = cv t / H² at which the oedometer case compares (the
+/// output times of Anura3D's 1-D consolidation benchmark).
+pub const OEDOMETER_TIME_FACTORS: [f64; 4] = [0.126, 0.403, 0.848, 2.0];
+
+/// The oedometer: at each Tv, the RMS over every `excess_pore_pressure` probe
+/// inside the soil column of (u_sph − u_ref)/q; the measure is the largest of
+/// these RMS values, for the load table (first) and for the applied plate
+/// stress (second).
+fn oedometer(scene: &Scene, series: &Series) -> Result<Evaluation, String> {
+    let (col, base) = terzaghi_column(scene)?;
+    let (target, body) = plate_load_history(scene)?;
+    let t_end = series.time_s.last().copied().unwrap_or(0.0);
+    let times: Vec<f64> = OEDOMETER_TIME_FACTORS.iter().map(|tv| tv * col.height_m * col.height_m / col.cv_m2_s()).collect();
+    let q = target.at(t_end.max(times[times.len() - 1]));
+    if q == 0.0 {
+        return Err(format!("body `{body}`: the load is zero"));
+    }
+    let stress = column(series, "plate_stress")?;
+    let rows: Vec<[f64; 2]> = series.time_s.iter().zip(stress).map(|(&t, &s)| [t, s]).collect();
+    let applied = LoadHistory::from_table(&rows);
+    // the pore-pressure probes inside the column, by elevation
+    let mut probes: Vec<(String, f64)> = scene
+        .probes
+        .iter()
+        .filter_map(|p| match p.kind {
+            ProbeKind::ExcessPorePressure { z_m, .. } if z_m > base && z_m < base + col.height_m => Some((p.name.clone(), z_m)),
+            _ => None,
+        })
+        .collect();
+    if probes.is_empty() {
+        return Err("scene has no excess_pore_pressure probe inside the soil column".into());
+    }
+    probes.sort_by(|a, b| a.1.partial_cmp(&b.1).unwrap());
+    for (name, _) in &probes {
+        column(series, name)?;
+    }
+    let (mut error, mut error_applied) = (0.0_f64, 0.0_f64);
+    let mut worst = (0.0, 0.0, 0.0);
+    let mut samples = Vec::new();
+    let mut sph = Vec::new();
+    let mut reference = Vec::new();
+    for (&tv, &t) in OEDOMETER_TIME_FACTORS.iter().zip(&times) {
+        let (mut s2, mut s2_applied, mut worst_here) = (0.0, 0.0, (0.0_f64, 0.0_f64));
+        let mut profile = Vec::new();
+        for (name, z) in &probes {
+            let u = series
+                .interpolate(name, t)
+                .ok_or_else(|| format!("no {name} value at t = {t:.4} s (Tv = {tv}; series ends at {t_end} s)"))?;
+            let d = (u - col.history(&target, z - base, t)) / q;
+            let da = (u - col.history(&applied, z - base, t)) / q;
+            s2 += d * d;
+            s2_applied += da * da;
+            if d.abs() >= worst_here.1.abs() {
+                worst_here = (*z, d);
+            }
+            samples.push(u / q);
+            profile.push((u / q, (z - base) / col.height_m));
+        }
+        let rms = (s2 / probes.len() as f64).sqrt();
+        if rms >= error {
+            error = rms;
+            worst = (tv, worst_here.0, worst_here.1);
+        }
+        error_applied = error_applied.max((s2_applied / probes.len() as f64).sqrt());
+        sph.push(Curve { label: format!("Tv = {tv}"), points: profile });
+        reference.push(Curve {
+            label: format!("Terzaghi Tv = {tv}"),
+            points: (0..=40).map(|k| k as f64 / 40.0).map(|x| (col.history(&target, x * col.height_m, t) / q, x)).collect(),
+        });
+    }
+    Ok(Evaluation {
+        errors: vec![error, error_applied],
+        sph,
+        reference,
+        samples,
+        x_label: "u / q [-]".into(),
+        y_label: "z / H [-]".into(),
+        note: format!(
+            "q = {q:.0} Pa, cv = {:.4} m²/s, p0/q = {:.3}, {} probes; worst at Tv = {} (largest point error \
+             (u_sph − u_ref)/q = {:+.3} at z = {} m).",
+            col.cv_m2_s(),
+            col.undrained_ratio(),
+            probes.len(),
+            worst.0,
+            worst.2,
             worst.1
         ),
     })

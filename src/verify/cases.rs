@@ -701,6 +701,43 @@ series_interval_s = 0.05
         assert!((damping_n_s_m / rule - 1.0).abs() < 0.02, "scene {damping_n_s_m:.4e}, rule {rule:.4e}");
     }
 
+    /// A series that is the Terzaghi solution for the oedometer's load table
+    /// has zero error for both measures; an offset of 0.02 q at every probe is
+    /// an RMS of 0.02.
+    #[test]
+    fn oedometer_evaluation_of_a_made_up_series() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/oedometer.toml");
+        let scene = Scene::from_file(&path).unwrap();
+        let (col, base) = terzaghi_column(&scene).unwrap();
+        let (load, _) = plate_load_history(&scene).unwrap();
+        let probes: Vec<(String, f64)> = scene
+            .probes
+            .iter()
+            .filter_map(|p| match p.kind {
+                ProbeKind::ExcessPorePressure { z_m, .. } => Some((p.name.clone(), z_m)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(probes.len(), 10);
+        let series = |offset: f64| {
+            let mut names: Vec<String> = probes.iter().map(|(n, _)| format!("{n} [Pa]")).collect();
+            names.push("plate_stress [Pa]".into());
+            let mut s = Series::new(names);
+            for j in 0..=400 {
+                let t = 1.6 * j as f64 / 400.0;
+                let mut row: Vec<f64> = probes.iter().map(|(_, z)| if t > 0.0 { col.history(&load, z - base, t) + offset } else { 0.0 }).collect();
+                row.push(load.at(t));
+                s.push(t, &row);
+            }
+            s
+        };
+        let ev = oedometer(&scene, &series(0.0)).unwrap();
+        // (linear interpolation between rows 4 ms apart)
+        assert!(ev.errors[0] < 2e-3 && ev.errors[1] < 2e-3, "{:?}", ev.errors);
+        let ev = oedometer(&scene, &series(200.0)).unwrap();
+        assert!((ev.errors[0] - 0.02).abs() < 2e-3, "{:?}", ev.errors);
+    }
+
     #[test]
     fn dam_break_evaluation_of_a_made_up_series() {
         // a front that follows the reference exactly has zero error

@@ -6,7 +6,7 @@ use crate::kernel::Wendland2D;
 use crate::physics::drucker_prager::DruckerPrager;
 use crate::physics::points::{Ctx, SoilParams, WaterParams};
 use crate::physics::walls::{MirrorParams, Walls};
-use crate::scene::{DeltaSphForm, Drainage, DragVelocity, Geometry, MotionSection, Scene};
+use crate::scene::{DeltaSphForm, Drainage, DragVelocity, Geometry, MotionSection, Scene, WaterContinuity};
 use crate::structures::body_polygon;
 
 /// Verlet skin of the neighbour lists, per smoothing length.
@@ -139,6 +139,7 @@ pub(super) fn water_params(scene: &Scene) -> Option<WaterParams> {
         packing_relax: w.packing_relaxation,
         lattice_coverage: kernel.lattice_coverage(dd),
         inv_lattice_divergence: 1.0 / kernel.lattice_divergence(dd),
+        mixture_continuity: w.continuity == WaterContinuity::Mixture && scene.soil.is_some(),
     })
 }
 

@@ -8,7 +8,7 @@ use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_moti
 use crate::physics::drucker_prager::{invariants, moduli};
 use crate::physics::points::refresh_velocities;
 use crate::physics::soil_rates::{soil_strain_rates, SoilRatesOut, SoilStressIn};
-use crate::physics::water_rates::{density_gradient, water_continuity};
+use crate::physics::water_rates::{density_gradient, mixture_velocity, water_continuity};
 use crate::scene::DragVelocity;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -120,17 +120,40 @@ impl Simulation {
 
     /// The water's continuity (with δ-SPH) to t_{n+1}.
     fn advance_water_density(&mut self, dt: f64) {
+        let mixture = self.mixture_velocity();
         let Some(WaterPhase { state: w, params: wp, pts, ghost }) = &mut self.water else { return };
         let ctx = self.cfg.ctx();
         let mirrors = &self.cfg.walls.mirrors;
         let work = &mut self.work;
-        refresh_velocities(&mut pts.pts, &mut ghost.pts, &w.vx, &w.vz, mirrors);
+        let (vx, vz) = if mixture { (&work.dv[2][..], &work.dv[3][..]) } else { (&w.vx[..], &w.vz[..]) };
+        refresh_velocities(&mut pts.pts, &mut ghost.pts, vx, vz, mirrors);
         if wp.delta_linear {
             density_gradient(&ctx, pts, ghost, &mut work.rho_grad, &mut work.corr, mirrors, &self.nbr.ww);
         }
         let cache = self.cfg.pair_cache.then_some(&work.pair_cache);
         let corr = wp.delta_linear.then_some(&work.corr[..]);
         water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &mut work.rho_rate, &self.nbr.ww, wp.packing_relax / dt, cache, corr);
+    }
+
+    /// The mixture continuity (`water.continuity = "mixture"`): the
+    /// divergence is of v_mix = n v_f + (1 − n) ŝ, written to `work.dv[2..3]`
+    /// (ŝ, the soil's motion at the water particles, to `work.soil_motion.1`).
+    /// False when the scene does not ask for it.
+    fn mixture_velocity(&mut self) -> bool {
+        let (Some(s), Some(w)) = (&self.soil, &self.water) else { return false };
+        if !w.params.mixture_continuity {
+            return false;
+        }
+        let ctx = self.cfg.ctx();
+        let v = DragVelocities { soil_vx: &s.state.vx, soil_vz: &s.state.vz, water_vx: &w.state.vx, water_vz: &w.state.vz };
+        let at_w = &mut self.work.soil_motion.1;
+        at_w.resize(w.state.len(), [0.0; 2]);
+        soil_motion_at_particles(&s.pts, &w.pts, &v, &ctx.kernel, &self.nbr.ss, &self.nbr.ws, None, at_w);
+        let [_, _, bx, bz] = &mut self.work.dv;
+        bx.resize(w.state.len(), 0.0);
+        bz.resize(w.state.len(), 0.0);
+        mixture_velocity(&w.state.porosity, &w.state.vx, &w.state.vz, at_w, bx, bz);
+        true
     }
 
     /// The soil's strain and stress rates, its undrained pore pressure, then

@@ -42,6 +42,9 @@ impl Simulation {
     fn pore_water_fields(&mut self) {
         let Some(w) = &mut self.water else { return };
         let ctx = self.cfg.ctx();
+        // the mixture continuity rescales the apparent density with the new
+        // porosity (not while the initial state is built, nor for a restored one)
+        let rescale = w.params.mixture_continuity && self.clock.step > 0;
         let wa = &mut w.state;
         match &self.soil {
             Some(s) => water_porosity(
@@ -55,6 +58,7 @@ impl Simulation {
                 &mut wa.coupling_g,
                 &mut wa.mixture,
                 &self.nbr.ws,
+                rescale.then_some(&mut wa.rho[..]),
             ),
             None => {
                 wa.porosity.iter_mut().for_each(|n| *n = 1.0);

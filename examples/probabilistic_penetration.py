@@ -347,7 +347,7 @@ def _report(done, total, r, t0):
     if r["ok"]:
         what = f"d/D {r['dd'][-1]:.3f}, {r['resistance_pa'][-1] / 1e3:.0f} kPa"
     else:
-        what = "FAILED"
+        what = f"FAILED ({r['message'][:300]})"
     print(f"[{done}/{total}] sample {r['index']}: {what} ({r['wall_s']:.1f} s, {r['threads']} solver threads; "
           f"{time.time() - t0:.0f} s elapsed)", flush=True)
 
@@ -374,8 +374,15 @@ def run_sweep(sweep, samples, client=None, threads=1, progress=True):
         futures = [client.submit(run_sample, i, blob, sv, velocity, sweep["to"], sweep["step_s"], threads,
                                  key=f"mudline-sample-{i}-{sweep['seed']}-{time.time_ns()}", pure=False)
                    for i, sv in args]
+        index = {f.key: i for f, (i, _) in zip(futures, args)}
         for f in as_completed(futures):
-            results.append(f.result())
+            try:
+                r = f.result()
+            except Exception as e:  # the task itself failed, e.g. its worker died
+                i = index[f.key]
+                r = {"index": i, "parameters": args[i][1], "ok": False, "threads": None, "wall_s": math.nan,
+                     "pid": None, "message": f"the Dask task failed: {type(e).__name__}: {e}"}
+            results.append(r)
             if progress:
                 _report(len(results), len(args), results[-1], t0)
     return sorted(results, key=lambda r: r["index"]), time.time() - t0
@@ -496,7 +503,7 @@ def sweep(path, out, client=None, threads=1, progress=True, overrides=None):
     for r in failed:
         print(f"FAILED sample {r['index']} {r['parameters']}: {r['message']}", file=sys.stderr)
     ok = len(results) - len(failed)
-    print(f"{ok} of {len(results)} runs finished in {wall:.1f} s wall: {3600.0 * len(results) / wall:.0f} runs/hour",
+    print(f"{ok} of {len(results)} runs finished in {wall:.1f} s wall: {3600.0 * ok / wall:.0f} finished runs/hour",
           flush=True)
     if not ok:
         raise SystemExit("no run finished: no quantiles")

@@ -5,6 +5,7 @@ samples' reproducibility from the seed, and errors for bad sweep files."""
 
 import csv
 import os
+import pathlib
 import sys
 
 import numpy as np
@@ -45,6 +46,8 @@ max = 0.4
 
 
 def write_sweep(path, fmu, text=SWEEP):
+    # the sweep file resolves a relative FMU path against its own folder
+    fmu = fmu if fmu in pp.FMUS else pathlib.Path(fmu).resolve().as_posix()
     path.write_text(text.format(fmu=fmu))
     return path
 

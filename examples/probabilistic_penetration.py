@@ -14,8 +14,8 @@ pressure below the base are taken per grid point:
                         resistance_p90_pa, excess_pore_pressure_p10_pa, ..._p50_pa, ..._p90_pa
     OUT/curves.csv      every finished run on the grid: sample, penetration_over_diameter,
                         resistance_pa, excess_pore_pressure_pa
-    OUT/samples.csv     every sample: its parameters, status (ok / failed), wall_s, final d/D,
-                        solver threads and the FMU's message when it failed
+    OUT/samples.csv     every sample: its parameters, status (ok / failed), wall_s, cpu_s (its
+                        process's CPU time), final d/D, solver threads, the FMU's message if it failed
     OUT/quantiles.png   the P10-P90 bands and P50 of both against d/D, over the runs
 
 A run that fails (the FMU returns an error) is printed with its sample number,
@@ -280,12 +280,13 @@ def unpacked(fmu_bytes, threads):
 
 def run_sample(index, fmu_bytes, start_values, velocity_m_s, to, step_s, threads=1):
     """Run sample `index` in velocity control to d/D = `to`; a dict with its curve or the FMU's error."""
-    # the FMU builds its solver pool at initialisation, so this must come first
+    # for rayon pools that read it; the FMU's own pool takes the scene's
+    # simulation.threads, which unpacked() sets
     os.environ["RAYON_NUM_THREADS"] = str(threads)
     from fmpy import read_model_description, simulate_fmu
     from fmpy.fmi2 import fmi2Warning
 
-    t0 = time.time()
+    t0, cpu0 = time.time(), time.process_time()
     messages, solver_threads = [], [None]
 
     def log(_env, _instance, status, _category, message):
@@ -328,6 +329,8 @@ def run_sample(index, fmu_bytes, start_values, velocity_m_s, to, step_s, threads
         result["message"] = "FMU warnings: " + "; ".join(messages)
     result["threads"] = solver_threads[0]
     result["wall_s"] = time.time() - t0
+    # CPU of the whole process (the solver's pool threads too): the run's cost apart from other jobs' load
+    result["cpu_s"] = time.process_time() - cpu0
     result["pid"] = os.getpid()
     return result
 
@@ -348,7 +351,8 @@ def _report(done, total, r, t0):
         what = f"d/D {r['dd'][-1]:.3f}, {r['resistance_pa'][-1] / 1e3:.0f} kPa"
     else:
         what = f"FAILED ({r['message'][:300]})"
-    print(f"[{done}/{total}] sample {r['index']}: {what} ({r['wall_s']:.1f} s, {r['threads']} solver threads; "
+    print(f"[{done}/{total}] sample {r['index']}: {what} ({r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU, "
+          f"{r['threads']} solver threads; "
           f"{time.time() - t0:.0f} s elapsed)", flush=True)
 
 
@@ -381,7 +385,7 @@ def run_sweep(sweep, samples, client=None, threads=1, progress=True):
             except Exception as e:  # the task itself failed, e.g. its worker died
                 i = index[f.key]
                 r = {"index": i, "parameters": args[i][1], "ok": False, "threads": None, "wall_s": math.nan,
-                     "pid": None, "message": f"the Dask task failed: {type(e).__name__}: {e}"}
+                     "cpu_s": math.nan, "pid": None, "message": f"the Dask task failed: {type(e).__name__}: {e}"}
             results.append(r)
             if progress:
                 _report(len(results), len(args), results[-1], t0)
@@ -422,11 +426,11 @@ def write_outputs(out, sweep, samples, results, grid, q, curves, title=""):
     names = list(sweep["parameters"])
     with open(out / "samples.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["sample"] + names + ["status", "wall_s", "final_penetration_over_diameter", "solver_threads",
+        w.writerow(["sample"] + names + ["status", "wall_s", "cpu_s", "final_penetration_over_diameter", "solver_threads",
                                          "message"])
         for s, r in zip(samples, results):
             w.writerow([r["index"]] + [repr(s[n]) for n in names]
-                       + ["ok" if r["ok"] else "failed", f"{r['wall_s']:.2f}",
+                       + ["ok" if r["ok"] else "failed", f"{r['wall_s']:.2f}", f"{r['cpu_s']:.2f}",
                           repr(float(r["dd"][-1])) if "dd" in r else "", r["threads"], r["message"]])
     with open(out / "curves.csv", "w", newline="") as f:
         w = csv.writer(f)
@@ -455,6 +459,8 @@ def write_outputs(out, sweep, samples, results, grid, q, curves, title=""):
         p10, p50, p90 = q[key] / 1e3
         ax.fill_betweenx(grid, p10, p90, alpha=0.3, label="P10-P90")
         ax.plot(p50, grid, lw=2, label="P50")
+        if not np.any(q[key]):
+            ax.text(0.5, 0.5, "zero in every run", transform=ax.transAxes, ha="center")
         ax.set_xlabel(label)
         ax.grid(True, alpha=0.3)
         ax.legend()
@@ -503,8 +509,9 @@ def sweep(path, out, client=None, threads=1, progress=True, overrides=None):
     for r in failed:
         print(f"FAILED sample {r['index']} {r['parameters']}: {r['message']}", file=sys.stderr)
     ok = len(results) - len(failed)
-    print(f"{ok} of {len(results)} runs finished in {wall:.1f} s wall: {3600.0 * ok / wall:.0f} finished runs/hour",
-          flush=True)
+    cpu = sum(r["cpu_s"] for r in results if math.isfinite(r["cpu_s"]))
+    print(f"{ok} of {len(results)} runs finished in {wall:.1f} s wall ({cpu:.1f} s CPU in the runs): "
+          f"{3600.0 * ok / wall:.0f} finished runs/hour", flush=True)
     if not ok:
         raise SystemExit("no run finished: no quantiles")
     grid = common_grid(results, s["to"], s["grid_step"])

@@ -49,7 +49,10 @@ One thread per run: each worker unpacks the FMU once, sets
 pool otherwise takes every core the process may use) and exports
 RAYON_NUM_THREADS; the thread count each run reports is in samples.csv.
 With `--scheduler` the workers need numpy and fmpy; the FMU's bytes are sent
-to them, so no shared file system is needed.
+to them, so no shared file system is needed. The LocalCluster's workers run
+without Dask's statistical profiler (it added 15-30 % to each run's CPU
+time); start a cluster's workers with
+DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False for the same.
 
     python examples/probabilistic_penetration.py examples/sweeps/sand.toml
     python examples/probabilistic_penetration.py examples/sweeps/clay.toml --workers 2
@@ -474,9 +477,13 @@ def write_outputs(out, sweep, samples, results, grid, q, curves, title=""):
 
 def local_client(workers=None):
     """A LocalCluster of single-threaded worker processes (one per core by default) and its client."""
+    import dask.config
     from distributed import Client, LocalCluster
 
     workers = workers or os.cpu_count() or 1
+    # the workers' statistical profiler samples the running task's stack every
+    # 10 ms; off, since it added 15-30 % to the CPU time of the sand's runs
+    dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            env={"RAYON_NUM_THREADS": "1"})
     return Client(cluster)

@@ -50,8 +50,8 @@ pool otherwise takes every core the process may use) and exports
 RAYON_NUM_THREADS; the thread count each run reports is in samples.csv.
 With `--scheduler` the workers need numpy and fmpy; the FMU's bytes are sent
 to them, so no shared file system is needed. The LocalCluster's workers run
-without Dask's statistical profiler (it added 15-30 % to each run's CPU
-time); start a cluster's workers with
+without Dask's statistical profiler (a thread sampling the running task
+every 10 ms); start a cluster's workers with
 DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False for the same.
 
     python examples/probabilistic_penetration.py examples/sweeps/sand.toml
@@ -482,7 +482,7 @@ def local_client(workers=None):
 
     workers = workers or os.cpu_count() or 1
     # the workers' statistical profiler samples the running task's stack every
-    # 10 ms; off, since it added 15-30 % to the CPU time of the sand's runs
+    # 10 ms: CPU that the runs do not need
     dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            env={"RAYON_NUM_THREADS": "1"})

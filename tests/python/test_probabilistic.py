@@ -58,7 +58,9 @@ def swept(fmu, tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("sweep")
     file = write_sweep(tmp / "sweep.toml", fmu)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+    # the workers' scratch folders (and the FMU each unpacks there) under the test's own
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      local_directory=str(tmp / "dask")) as cluster, \
             Client(cluster) as client:
         s, samples, results, grid, q, wall = pp.sweep(file, tmp / "out", client, progress=False)
     return {"file": file, "out": tmp / "out", "sweep": s, "samples": samples, "results": results, "grid": grid}

@@ -44,10 +44,10 @@ others' draws unchanged. In the clay FMU `cohesion` and `youngs_modulus` are
 the values at the mudline: the scene's increase with depth is kept (the FMU
 has no parameter for the gradient), so a sample scales the surface value only.
 
-One thread per run: each worker unpacks the FMU once, sets
-`simulation.threads` in the scene in the FMU's resources (the FMU's solver
-pool otherwise takes every core the process may use) and exports
-RAYON_NUM_THREADS; the thread count each run reports is in samples.csv.
+One thread per run: each worker unpacks the FMU once and exports
+RAYON_NUM_THREADS, which the FMU's solver pool follows (before the scene's
+`simulation.threads`; without either it takes every core the process may
+use); the thread count each run reports is in samples.csv.
 With `--scheduler` the workers need numpy and fmpy; the FMU's bytes are sent
 to them, so no shared file system is needed. The LocalCluster's workers run
 without Dask's statistical profiler (a thread sampling the running task
@@ -239,27 +239,8 @@ def draw_samples(sweep):
 
 # ---- one run (on a worker) -----------------------------------------------
 
-def set_scene_threads(unzipdir, threads):
-    """Write simulation.threads = `threads` into the scene the FMU's resources/fmu.toml names."""
-    res = pathlib.Path(unzipdir) / "resources"
-    m = re.search(r'^\s*scene\s*=\s*"([^"]+)"', (res / "fmu.toml").read_text(), re.M)
-    if not m:
-        raise RuntimeError(f"{res / 'fmu.toml'} names no scene: cannot set its solver threads")
-    scene = res / (m.group(1) if m.group(1).endswith(".toml") else m.group(1) + ".toml")
-    lines = scene.read_text().splitlines()
-    try:
-        head = next(i for i, l in enumerate(lines) if l.strip() == "[simulation]")
-    except StopIteration:
-        raise RuntimeError(f"{scene} has no [simulation] table: cannot set its solver threads") from None
-    end = next((i for i in range(head + 1, len(lines)) if lines[i].lstrip().startswith("[")), len(lines))
-    body = [l for l in lines[head + 1:end] if not re.match(r"\s*threads\s*=", l)]
-    lines[head + 1:end] = [f"threads = {int(threads)}"] + body
-    scene.write_text("\n".join(lines) + "\n")
-
-
 def unpacked(fmu_bytes, threads):
-    """This process's unpacked copy of the FMU, its scene set to `threads` solver threads: made by the
-    process's first run and kept (in a Dask worker's own folder, which the worker removes when it closes)."""
+    """This process's unpacked copy of the FMU: made by the process's first run and kept (in a Dask worker's own folder, which the worker removes when it closes)."""
     try:
         from distributed import get_worker
 
@@ -271,7 +252,6 @@ def unpacked(fmu_bytes, threads):
     if not (d / ".unpacked").is_file():
         with zipfile.ZipFile(io.BytesIO(fmu_bytes)) as z:
             z.extractall(d)
-        set_scene_threads(d, threads)
         (d / ".unpacked").write_text("")
         if parent == pathlib.Path(tempfile.gettempdir()):
             import atexit
@@ -283,8 +263,7 @@ def unpacked(fmu_bytes, threads):
 
 def run_sample(index, fmu_bytes, start_values, velocity_m_s, to, step_s, threads=1):
     """Run sample `index` in velocity control to d/D = `to`; a dict with its curve or the FMU's error."""
-    # for rayon pools that read it; the FMU's own pool takes the scene's
-    # simulation.threads, which unpacked() sets
+    # the FMU's solver pool takes RAYON_NUM_THREADS threads
     os.environ["RAYON_NUM_THREADS"] = str(threads)
     from fmpy import read_model_description, simulate_fmu
     from fmpy.fmi2 import fmi2Warning

@@ -137,7 +137,7 @@ impl From<DrainageArg> for mudline::scene::Drainage {
 }
 
 /// The most worker threads a run takes (as `simulation.threads`).
-const MAX_THREADS: u64 = 1024;
+use mudline::scene::MAX_THREADS;
 
 /// What the command line sets over the scene file.
 struct Overrides {
@@ -156,24 +156,10 @@ fn override_error(option: &str, value: impl std::fmt::Display, e: SceneError, fi
 /// The thread count and where it came from: --threads, RAYON_NUM_THREADS
 /// (0: all cores, as rayon reads it), the scene's simulation.threads, or all cores.
 fn thread_count(option: Option<usize>, scene: &Scene) -> Result<(usize, &'static str), String> {
-    let all = || std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    if let Some(n) = option {
-        return Ok((n, "--threads"));
+    match option {
+        Some(n) => Ok((n, "--threads")),
+        None => scene.solver_threads(),
     }
-    if let Some(v) = std::env::var_os("RAYON_NUM_THREADS").filter(|v| !v.is_empty()) {
-        let text = v.to_string_lossy();
-        return match text.trim().parse::<u64>() {
-            Ok(0) => Ok((all(), "RAYON_NUM_THREADS = 0: all cores")),
-            Ok(n) if n <= MAX_THREADS => Ok((n as usize, "RAYON_NUM_THREADS")),
-            _ => Err(format!(
-                "RAYON_NUM_THREADS = `{text}`: must be a whole number of threads from 0 (all cores) to {MAX_THREADS}, or unset"
-            )),
-        };
-    }
-    Ok(match scene.simulation.threads {
-        Some(n) => (n, "simulation.threads"),
-        None => (all(), "all cores"),
-    })
 }
 
 fn run(scene: &Path, out: &Path, o: &Overrides, snapshots: bool) -> Result<ExitCode, Box<dyn std::error::Error>> {

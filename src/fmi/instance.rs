@@ -908,7 +908,9 @@ impl Instance {
 /// A simulation built from a scene with parameters applied, its outputs
 /// computed, and the log line saying what was built.
 fn build_run(base: &SpudcanScene, key: (String, Overrides), velocity: f64, load: f64) -> Result<(Run, String), String> {
-    let (scene, control) = configure(base, &key.1, velocity, load).map_err(|e| format!("bad parameter: {e}"))?;
+    let (mut scene, control) = configure(base, &key.1, velocity, load).map_err(|e| format!("bad parameter: {e}"))?;
+    let (threads, threads_from) = scene.solver_threads()?;
+    scene.simulation.threads = Some(threads);
     memory::check_fits(&scene)?;
     let t0 = Instant::now();
     let body = base.body;
@@ -917,7 +919,7 @@ fn build_run(base: &SpudcanScene, key: (String, Overrides), velocity: f64, load:
     let outputs = compute_outputs(&sim, body);
     check_outputs(&outputs).map_err(|e| format!("at the initial state {e}"))?;
     let msg = format!(
-        "simulation built from {} in {:.3} s: {} particles, spacing {} m, {} control, {} solver threads",
+        "simulation built from {} in {:.3} s: {} particles, spacing {} m, {} control, {} solver threads ({threads_from})",
         source.display(),
         t0.elapsed().as_secs_f64(),
         sim.particle_count(),

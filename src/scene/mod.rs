@@ -775,6 +775,9 @@ impl Default for OutputSection {
     }
 }
 
+/// Most solver threads a run may ask for.
+pub const MAX_THREADS: u64 = 1024;
+
 impl Scene {
     /// Parses and validates a scene from TOML text.
     pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
@@ -791,6 +794,28 @@ impl Scene {
         let text = std::fs::read_to_string(path)
             .map_err(|e| SceneError::new("file", format!("cannot read: {e}")).in_file(path))?;
         Self::from_toml(&text).map_err(|e| e.in_file(path))
+    }
+
+    /// The solver's thread count and what set it: `RAYON_NUM_THREADS` (0:
+    /// all cores), else `simulation.threads`, else every core the process may
+    /// use. The CLI's `--threads` comes before all of these; the FMU uses
+    /// this rule as it is.
+    pub fn solver_threads(&self) -> Result<(usize, &'static str), String> {
+        let all = || std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+        if let Some(v) = std::env::var_os("RAYON_NUM_THREADS").filter(|v| !v.is_empty()) {
+            let text = v.to_string_lossy();
+            return match text.trim().parse::<u64>() {
+                Ok(0) => Ok((all(), "RAYON_NUM_THREADS = 0: all cores")),
+                Ok(n) if n <= MAX_THREADS => Ok((n as usize, "RAYON_NUM_THREADS")),
+                _ => Err(format!(
+                    "RAYON_NUM_THREADS = `{text}`: must be a whole number of threads from 0 (all cores) to {MAX_THREADS}, or unset"
+                )),
+            };
+        }
+        Ok(match self.simulation.threads {
+            Some(n) => (n, "simulation.threads"),
+            None => (all(), "all cores"),
+        })
     }
 
     /// Smoothing length h [m].

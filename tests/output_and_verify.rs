@@ -94,14 +94,17 @@ fn verify_quick_dam_break_writes_the_report() {
     assert!(std::fs::read_to_string(out.join("verify.md")).unwrap().contains("## dam_break"));
     #[cfg(feature = "cli")]
     {
-        let png = std::fs::read(out.join("dam_break.png")).expect("plot written (needs DejaVu Sans: the system's, or MUDLINE_FONT)");
-        assert_eq!(&png[1..4], b"PNG");
+        for name in ["dam_break.png", "dam_break_cost.png"] {
+            let png = std::fs::read(out.join(name)).expect("plot written (needs DejaVu Sans: the system's, or MUDLINE_FONT)");
+            assert_eq!(&png[1..4], b"PNG", "{name}");
+        }
     }
     // without the plotting crate the report says the plot was not written
     #[cfg(not(feature = "cli"))]
     {
-        assert!(!out.join("dam_break.png").exists());
-        assert_eq!(report.skipped, [("dam_break (plot)".to_string(), mudline::verify::PLOT_NEEDS_CLI.to_string())]);
+        assert!(!out.join("dam_break.png").exists() && !out.join("dam_break_cost.png").exists());
+        let why = mudline::verify::PLOT_NEEDS_CLI.to_string();
+        assert_eq!(report.skipped, [("dam_break (plot)".to_string(), why.clone()), ("dam_break (cost plot)".to_string(), why)]);
     }
     assert!(out.join("dam_break/dd_0.04/series.csv").is_file());
     std::fs::remove_dir_all(&out).ok();

@@ -244,6 +244,11 @@ pub fn run_all(opts: &VerifyOptions, mut log: impl FnMut(&str)) -> Result<Report
             log(&format!("{}: plot not written: {e}", case.name));
             report.skipped.push((format!("{} (plot)", case.name), e));
         }
+        let png = opts.out_dir.join(format!("{}_cost.png", case.name));
+        if let Err(e) = plot_cost(&case, &runs, &png) {
+            log(&format!("{}: error-against-wall-time plot not written: {e}", case.name));
+            report.skipped.push((format!("{} (cost plot)", case.name), e));
+        }
     }
     write_csv(&report, &opts.out_dir.join("verify.csv"))?;
     write_markdown(&report, opts, &opts.out_dir.join("verify.md"))?;
@@ -254,6 +259,17 @@ pub fn run_all(opts: &VerifyOptions, mut log: impl FnMut(&str)) -> Result<Report
 #[cfg(feature = "cli")]
 fn plot_case(case: &Case, runs: &[&RunResult], png: &Path) -> Result<(), String> {
     plot::plot_case(case, runs, png)
+}
+
+/// The case's error against wall time ([`plot::plot_cost`]).
+#[cfg(feature = "cli")]
+fn plot_cost(case: &Case, runs: &[&RunResult], png: &Path) -> Result<(), String> {
+    plot::plot_cost(case, runs, png)
+}
+
+#[cfg(not(feature = "cli"))]
+fn plot_cost(_case: &Case, _runs: &[&RunResult], _png: &Path) -> Result<(), String> {
+    Err(PLOT_NEEDS_CLI.into())
 }
 
 /// Without the `cli` feature there is no plotting crate: the plot is reported
@@ -481,6 +497,7 @@ fn write_markdown(report: &Report, opts: &VerifyOptions, path: &Path) -> Result<
             s.push_str("\nObserved order: needs two or more evaluated resolutions.\n");
         }
         let _ = writeln!(s, "\n![{}]({}.png)\n", case.name, case.name);
+        let _ = writeln!(s, "![{} error against wall time]({}_cost.png)\n", case.name, case.name);
     }
     if !report.skipped.is_empty() {
         s.push_str("## Not run\n\n");

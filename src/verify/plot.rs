@@ -123,3 +123,83 @@ pub fn plot_case(case: &Case, runs: &[&RunResult], path: &Path) -> Result<(), St
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// A log axis label at 1, 2 and 5 times a power of ten (the others stay
+/// blank, so the labels do not run into each other).
+fn one_two_five(v: &f64) -> String {
+    let mantissa = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0].iter().any(|m| (mantissa - m).abs() < 1e-6 * m) {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+/// Error against wall time of every run of a case (one line per measure,
+/// a point per spacing, log–log), with each measure's tolerance dashed in its
+/// colour: the cheapest spacing for a given error is read off it.
+pub fn plot_cost(case: &Case, runs: &[&RunResult], path: &Path) -> Result<(), String> {
+    ensure_font()?;
+    let ok = |(t, e): &(f64, f64)| t.is_finite() && e.is_finite() && *t > 0.0 && *e > 0.0;
+    let lines: Vec<Vec<(f64, f64)>> = (0..case.measures.len())
+        .map(|m| runs.iter().map(|r| (r.wall_s, r.errors.get(m).copied().unwrap_or(f64::NAN))).filter(ok).collect())
+        .collect();
+    let pts: Vec<(f64, f64)> = lines.iter().flatten().copied().chain(case.measures.iter().map(|m| (f64::NAN, m.tolerance))).collect();
+    let (t0, t1) = pts.iter().filter(|p| p.0.is_finite()).fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (e0, e1) = pts.iter().filter(|p| p.1 > 0.0).fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    if !(t0 <= t1 && e0 <= e1) {
+        return Err("no run with a positive error and wall time".into());
+    }
+    let err = |e: &dyn std::fmt::Debug| format!("{}: {e:?}", path.display());
+    let root = BitMapBackend::new(path, (800, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{}: error against wall time", case.name), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        // at least a decade on each axis, so the log axes carry labels
+        .build_cartesian_2d((t0.min(t1 / 10.0) / 1.5..t1 * 1.5).log_scale(), (e0.min(e1 / 10.0) / 1.5..e1 * 1.5).log_scale())
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time of the run [s]")
+        .y_desc("error (the case's measure)")
+        .x_label_formatter(&one_two_five)
+        .y_label_formatter(&one_two_five)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (m, (measure, line)) in case.measures.iter().zip(&lines).enumerate() {
+        let colour = COLOURS[m % COLOURS.len()];
+        let short: String = measure.name.chars().take(48).collect();
+        chart
+            .draw_series(LineSeries::new(line.iter().copied(), colour.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(format!("measure {}: {short}…", m + 1))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        chart.draw_series(line.iter().map(|&p| Circle::new(p, 5, colour.filled()))).map_err(|e| err(&e))?;
+        let tol = measure.tolerance;
+        chart
+            .draw_series(DashedLineSeries::new([(t0.min(t1 / 10.0) / 1.5, tol), (t1 * 1.5, tol)], 8, 6, colour.stroke_width(1)))
+            .map_err(|e| err(&e))?;
+    }
+    // the spacing of each point, once (the first measure's points)
+    for r in runs.iter().filter(|r| r.errors.first().is_some_and(|e| e.is_finite() && *e > 0.0) && r.wall_s > 0.0) {
+        let label = format!("Δd {} m", r.spacing_m);
+        chart
+            .draw_series(std::iter::once(Text::new(label, (r.wall_s * 1.08, r.errors[0]), ("sans-serif", 14))))
+            .map_err(|e| err(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

@@ -165,13 +165,13 @@ pub fn pore_pressure_at(sim: &Simulation, x: f64, z: f64) -> (f64, f64) {
 
 fn stress_measure(sim: &Simulation, i: usize, m: StressMeasure) -> f64 {
     let s = sim.soil().expect("soil");
-    let sig = [s.sxx[i], s.szz[i], s.sxz[i], s.shh[i]];
+    let sig = crate::tensor::Sym3 { xx: s.sxx[i], zz: s.szz[i], xz: s.sxz[i], hh: s.shh[i] };
     match m {
-        StressMeasure::Xx => sig[0],
-        StressMeasure::Zz => sig[1],
-        StressMeasure::Xz => sig[2],
-        StressMeasure::Hoop => sig[3],
-        StressMeasure::Mean => -(sig[0] + sig[1] + sig[3]) / 3.0,
+        StressMeasure::Xx => sig.xx,
+        StressMeasure::Zz => sig.zz,
+        StressMeasure::Xz => sig.xz,
+        StressMeasure::Hoop => sig.hh,
+        StressMeasure::Mean => -(sig.xx + sig.zz + sig.hh) / 3.0,
         StressMeasure::Deviatoric => 3f64.sqrt() * invariants(&sig).sqrt_j2,
     }
 }

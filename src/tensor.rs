@@ -1,7 +1,9 @@
 //! Small tensors of the x–z (r–z) plane, used everywhere outside the packed
 //! per-particle records (which keep plain fields for the neighbour loops):
-//! [`Mat2`], a general 2×2 matrix (mirror maps), and [`Sym2`], a symmetric
-//! one (moment matrices, gradient corrections, stresses in the plane).
+//! [`Mat2`], a general 2×2 matrix (mirror maps), [`Sym2`], a symmetric one
+//! (moment matrices, gradient corrections), and [`Sym3`], a symmetric tensor
+//! of plane strain or axisymmetry: [`Sym2`]'s components plus the
+//! out-of-plane (hoop) one (stress and strain rate of the soil).
 
 use serde::{Deserialize, Serialize};
 
@@ -73,6 +75,38 @@ impl Sym2 {
     #[inline(always)]
     pub fn array(self) -> [f64; 3] {
         [self.xx, self.xz, self.zz]
+    }
+}
+
+/// A symmetric 3×3 tensor with xy = yz = 0 (plane strain, axisymmetry): the
+/// in-plane xx, zz, xz and the out-of-plane (hoop) hh. Stress is tension positive.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Sym3 {
+    pub xx: f64,
+    pub zz: f64,
+    pub xz: f64,
+    pub hh: f64,
+}
+
+impl Sym3 {
+    /// The trace xx + zz + hh.
+    #[inline(always)]
+    pub fn trace(&self) -> f64 {
+        self.xx + self.zz + self.hh
+    }
+
+    /// [xx, zz, xz, hh].
+    #[inline(always)]
+    pub fn array(self) -> [f64; 4] {
+        [self.xx, self.zz, self.xz, self.hh]
+    }
+}
+
+impl From<[f64; 4]> for Sym3 {
+    /// From [xx, zz, xz, hh].
+    #[inline(always)]
+    fn from([xx, zz, xz, hh]: [f64; 4]) -> Sym3 {
+        Sym3 { xx, zz, xz, hh }
     }
 }
 

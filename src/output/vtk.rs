@@ -241,7 +241,7 @@ fn soil_piece(sim: &Simulation) -> Option<Piece> {
         .collect();
     let (mut p_eff, mut q) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for i in 0..n {
-        let inv = invariants(&[s.sxx[i], s.szz[i], s.sxz[i], s.shh[i]]);
+        let inv = invariants(&crate::tensor::Sym3 { xx: s.sxx[i], zz: s.szz[i], xz: s.sxz[i], hh: s.shh[i] });
         p_eff.push(-inv.i1 / 3.0);
         q.push(3f64.sqrt() * inv.sqrt_j2);
     }

@@ -17,13 +17,11 @@
 //! After each update, states beyond the apex are shifted to it (tension
 //! cracking) and states outside the cone are scaled back onto it.
 //!
-//! Stress is tension positive, stored as [xx, zz, xz, hh] where hh is the
-//! out-of-plane (plane strain) or hoop (axisymmetric) component.
+//! Stress is tension positive, a [`Sym3`] whose hh is the out-of-plane
+//! (plane strain) or hoop (axisymmetric) component.
 
+use crate::tensor::Sym3;
 use serde::{Deserialize, Serialize};
-
-/// Stress or strain-rate components [xx, zz, xz, hh].
-pub type Sym = [f64; 4];
 
 /// How the dilatancy angle enters the plastic potential g = β I1 + √J2.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -55,16 +53,16 @@ pub struct Invariants {
     pub i1: f64,
     /// √J2 [Pa].
     pub sqrt_j2: f64,
-    /// Deviator [xx, zz, xz, hh].
-    pub s: Sym,
+    /// Deviator.
+    pub s: Sym3,
 }
 
 #[inline(always)]
-pub fn invariants(sig: &Sym) -> Invariants {
-    let i1 = sig[0] + sig[1] + sig[3];
+pub fn invariants(sig: &Sym3) -> Invariants {
+    let i1 = sig.trace();
     let m = i1 / 3.0;
-    let s = [sig[0] - m, sig[1] - m, sig[2], sig[3] - m];
-    let j2 = 0.5 * (s[0] * s[0] + s[1] * s[1] + s[3] * s[3]) + s[2] * s[2];
+    let s = Sym3 { xx: sig.xx - m, zz: sig.zz - m, xz: sig.xz, hh: sig.hh - m };
+    let j2 = 0.5 * (s.xx * s.xx + s.zz * s.zz + s.hh * s.hh) + s.xz * s.xz;
     Invariants { i1, sqrt_j2: j2.max(0.0).sqrt(), s }
 }
 
@@ -92,26 +90,26 @@ impl DruckerPrager {
 
     /// Yield function f = αφ I1 + √J2 − kc [Pa].
     #[inline(always)]
-    pub fn yield_function(&self, sig: &Sym, cohesion: f64) -> f64 {
+    pub fn yield_function(&self, sig: &Sym3, cohesion: f64) -> f64 {
         let inv = invariants(sig);
         self.alpha_phi * inv.i1 + inv.sqrt_j2 - self.kc_per_cohesion * cohesion
     }
 
-    /// Stress rate and plastic multiplier rate for strain rate `eps` [xx, zz, xz, hh]
+    /// Stress rate and plastic multiplier rate for strain rate `eps`
     /// and spin ω̇^xz = ½(∂vx/∂z − ∂vz/∂x).
     #[inline(always)]
-    pub fn stress_rate(&self, sig: &Sym, eps: &Sym, spin_xz: f64, youngs: f64, cohesion: f64) -> (Sym, f64) {
+    pub fn stress_rate(&self, sig: &Sym3, eps: &Sym3, spin_xz: f64, youngs: f64, cohesion: f64) -> (Sym3, f64) {
         let (g, k) = moduli(youngs, self.poisson);
-        let tr = eps[0] + eps[1] + eps[3];
+        let tr = eps.trace();
         let m = tr / 3.0;
-        let e = [eps[0] - m, eps[1] - m, eps[2], eps[3] - m];
+        let e = Sym3 { xx: eps.xx - m, zz: eps.zz - m, xz: eps.xz, hh: eps.hh - m };
         let w = spin_xz;
-        let mut rate = [
-            2.0 * sig[2] * w + 2.0 * g * e[0] + k * tr,
-            -2.0 * sig[2] * w + 2.0 * g * e[1] + k * tr,
-            (sig[1] - sig[0]) * w + 2.0 * g * e[2],
-            2.0 * g * e[3] + k * tr,
-        ];
+        let mut rate = Sym3 {
+            xx: 2.0 * sig.xz * w + 2.0 * g * e.xx + k * tr,
+            zz: -2.0 * sig.xz * w + 2.0 * g * e.zz + k * tr,
+            xz: (sig.zz - sig.xx) * w + 2.0 * g * e.xz,
+            hh: 2.0 * g * e.hh + k * tr,
+        };
         let inv = invariants(sig);
         let kc = self.kc_per_cohesion * cohesion;
         let f = self.alpha_phi * inv.i1 + inv.sqrt_j2 - kc;
@@ -119,7 +117,7 @@ impl DruckerPrager {
         let mut lambda_dot = 0.0;
         if inv.sqrt_j2 > 0.0 && f >= -1e-9 * scale {
             let s = &inv.s;
-            let s_eps = s[0] * eps[0] + s[1] * eps[1] + s[3] * eps[3] + 2.0 * s[2] * eps[2];
+            let s_eps = s.xx * eps.xx + s.zz * eps.zz + s.hh * eps.hh + 2.0 * s.xz * eps.xz;
             let g_over = g / inv.sqrt_j2;
             let num = 3.0 * self.alpha_phi * k * tr + g_over * s_eps;
             let den = 9.0 * self.alpha_phi * k * self.beta + g;
@@ -127,10 +125,10 @@ impl DruckerPrager {
             if l > 0.0 {
                 lambda_dot = l;
                 let iso = 3.0 * k * self.beta * l;
-                rate[0] -= iso + g_over * s[0] * l;
-                rate[1] -= iso + g_over * s[1] * l;
-                rate[2] -= g_over * s[2] * l;
-                rate[3] -= iso + g_over * s[3] * l;
+                rate.xx -= iso + g_over * s.xx * l;
+                rate.zz -= iso + g_over * s.zz * l;
+                rate.xz -= g_over * s.xz * l;
+                rate.hh -= iso + g_over * s.hh * l;
             }
         }
         (rate, lambda_dot)
@@ -140,24 +138,24 @@ impl DruckerPrager {
     /// the apex, then scaling of the deviator back to the cone. Returns the
     /// relative drop of √J2 (0 when the state was admissible).
     #[inline(always)]
-    pub fn return_map(&self, sig: &mut Sym, cohesion: f64) -> f64 {
+    pub fn return_map(&self, sig: &mut Sym3, cohesion: f64) -> f64 {
         let kc = self.kc_per_cohesion * cohesion;
         let mut inv = invariants(sig);
         if self.alpha_phi > 0.0 && self.alpha_phi * inv.i1 - kc > 0.0 {
             let shift = (inv.i1 - kc / self.alpha_phi) / 3.0;
-            sig[0] -= shift;
-            sig[1] -= shift;
-            sig[3] -= shift;
+            sig.xx -= shift;
+            sig.zz -= shift;
+            sig.hh -= shift;
             inv = invariants(sig);
         }
         let limit = kc - self.alpha_phi * inv.i1;
         if inv.sqrt_j2 > limit.max(0.0) {
             let r = if inv.sqrt_j2 > 0.0 { (limit.max(0.0) / inv.sqrt_j2).clamp(0.0, 1.0) } else { 0.0 };
             let m = inv.i1 / 3.0;
-            sig[0] = m + r * inv.s[0];
-            sig[1] = m + r * inv.s[1];
-            sig[2] = r * inv.s[2];
-            sig[3] = m + r * inv.s[3];
+            sig.xx = m + r * inv.s.xx;
+            sig.zz = m + r * inv.s.zz;
+            sig.xz = r * inv.s.xz;
+            sig.hh = m + r * inv.s.hh;
             return 1.0 - r;
         }
         0.0
@@ -183,7 +181,7 @@ mod tests {
         let mut seed = 7;
         let mut outside = 0;
         for _ in 0..2000 {
-            let mut s: Sym = [lcg(&mut seed) * 1e5, lcg(&mut seed) * 1e5, lcg(&mut seed) * 5e4, lcg(&mut seed) * 1e5];
+            let mut s = Sym3::from([lcg(&mut seed) * 1e5, lcg(&mut seed) * 1e5, lcg(&mut seed) * 5e4, lcg(&mut seed) * 1e5]);
             let f0 = dp.yield_function(&s, c);
             let before = s;
             let inv0 = invariants(&s);
@@ -204,8 +202,8 @@ mod tests {
                     // radial return keeps I1 and the direction of the deviator
                     assert!((inv.i1 - inv0.i1).abs() <= 1e-9 * 1e5);
                     let r = inv.sqrt_j2 / inv0.sqrt_j2;
-                    for k in 0..4 {
-                        assert!((inv.s[k] - r * inv0.s[k]).abs() <= 1e-9 * 1e5);
+                    for (a, b) in inv.s.array().into_iter().zip(inv0.s.array()) {
+                        assert!((a - r * b).abs() <= 1e-9 * 1e5);
                     }
                 }
             }
@@ -217,9 +215,9 @@ mod tests {
     #[test]
     fn cohesionless_apex_at_zero_stress() {
         let dp = DruckerPrager::new(30.0, 0.0, 0.3);
-        let mut s: Sym = [1.0e3, 2.0e3, 5.0e2, 1.0e3];
+        let mut s = Sym3::from([1.0e3, 2.0e3, 5.0e2, 1.0e3]);
         dp.return_map(&mut s, 0.0);
-        for v in s {
+        for v in s.array() {
             assert!(v.abs() < 1e-9);
         }
     }
@@ -230,22 +228,21 @@ mod tests {
     fn consistency_condition() {
         let dp = DruckerPrager::new(23.0, 0.0, 0.33);
         let c = 1.0e3;
-        let mut s: Sym = [-8.0e4, -2.0e5, 3.0e4, -9.0e4];
+        let mut s = Sym3::from([-8.0e4, -2.0e5, 3.0e4, -9.0e4]);
         // put it on the surface
         let inv = invariants(&s);
         let r = (dp.kc_per_cohesion * c - dp.alpha_phi * inv.i1) / inv.sqrt_j2 * 1.2;
         let m = inv.i1 / 3.0;
-        s = [m + r * inv.s[0], m + r * inv.s[1], r * inv.s[2], m + r * inv.s[3]];
+        s = Sym3 { xx: m + r * inv.s.xx, zz: m + r * inv.s.zz, xz: r * inv.s.xz, hh: m + r * inv.s.hh };
         dp.return_map(&mut s, c);
         assert!(dp.yield_function(&s, c).abs() < 1e-6);
-        let eps: Sym = [1e-3, -2e-3, 5e-4, 0.0];
+        let eps = Sym3::from([1e-3, -2e-3, 5e-4, 0.0]);
         let (rate, l) = dp.stress_rate(&s, &eps, 0.0, 6.5e6, c);
         assert!(l > 0.0);
         let inv = invariants(&s);
-        let df = dp.alpha_phi * (rate[0] + rate[1] + rate[3])
-            + (inv.s[0] * rate[0] + inv.s[1] * rate[1] + inv.s[3] * rate[3] + 2.0 * inv.s[2] * rate[2])
-                / (2.0 * inv.sqrt_j2);
-        let scale = rate.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let df = dp.alpha_phi * rate.trace()
+            + (inv.s.xx * rate.xx + inv.s.zz * rate.zz + inv.s.hh * rate.hh + 2.0 * inv.s.xz * rate.xz) / (2.0 * inv.sqrt_j2);
+        let scale = rate.array().iter().map(|v| v.abs()).fold(0.0, f64::max);
         assert!(df.abs() < 1e-10 * scale, "df/dt = {df}, |σ̇| ~ {scale}");
     }
 
@@ -254,34 +251,34 @@ mod tests {
     #[test]
     fn jaumann_objective_under_rigid_rotation() {
         let dp = DruckerPrager::new(30.0, 0.0, 0.3);
-        let s0: Sym = [-3.0e4, -1.0e5, 2.0e4, -5.0e4];
+        let s0 = [-3.0e4, -1.0e5, 2.0e4, -5.0e4];
         let omega = 2.0; // rad/s, counter-clockwise: vx = −Ω z, vz = Ω x
         let spin = 0.5 * (-omega - omega); // ½(∂vx/∂z − ∂vz/∂x)
         let t_end = std::f64::consts::FRAC_PI_2 / omega;
         let n = 4000;
         let dt = t_end / n as f64;
-        let zero = [0.0; 4];
-        let f = |s: &Sym| dp.stress_rate(s, &zero, spin, 1e7, 1e9).0;
+        let zero = Sym3::default();
+        let f = |s: &[f64; 4]| dp.stress_rate(&Sym3::from(*s), &zero, spin, 1e7, 1e9).0.array();
         let mut s = s0;
         for _ in 0..n {
             // classical RK4
             let k1 = f(&s);
-            let a: Sym = std::array::from_fn(|i| s[i] + 0.5 * dt * k1[i]);
+            let a: [f64; 4] = std::array::from_fn(|i| s[i] + 0.5 * dt * k1[i]);
             let k2 = f(&a);
-            let b: Sym = std::array::from_fn(|i| s[i] + 0.5 * dt * k2[i]);
+            let b: [f64; 4] = std::array::from_fn(|i| s[i] + 0.5 * dt * k2[i]);
             let k3 = f(&b);
-            let c: Sym = std::array::from_fn(|i| s[i] + dt * k3[i]);
+            let c: [f64; 4] = std::array::from_fn(|i| s[i] + dt * k3[i]);
             let k4 = f(&c);
             for i in 0..4 {
                 s[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
         }
         // quarter turn: xx ↔ zz swap, shear changes sign
-        let expect: Sym = [s0[1], s0[0], -s0[2], s0[3]];
+        let expect = [s0[1], s0[0], -s0[2], s0[3]];
         for i in 0..4 {
             assert!((s[i] - expect[i]).abs() < 1e-6 * 1e5, "component {i}: {} vs {}", s[i], expect[i]);
         }
-        let (a, b) = (invariants(&s), invariants(&s0));
+        let (a, b) = (invariants(&Sym3::from(s)), invariants(&Sym3::from(s0)));
         assert!((a.i1 - b.i1).abs() < 1e-6 && (a.sqrt_j2 - b.sqrt_j2).abs() < 1e-6);
     }
 
@@ -290,10 +287,10 @@ mod tests {
     fn elastic_rate_matches_hooke() {
         let dp = DruckerPrager::new(30.0, 0.0, 0.25);
         let (g, k) = moduli(1e7, 0.25);
-        let (rate, l) = dp.stress_rate(&[-1e4, -1e4, 0.0, -1e4], &[0.0, -1e-3, 0.0, 0.0], 0.0, 1e7, 1e6);
+        let (rate, l) = dp.stress_rate(&Sym3::from([-1e4, -1e4, 0.0, -1e4]), &Sym3::from([0.0, -1e-3, 0.0, 0.0]), 0.0, 1e7, 1e6);
         assert_eq!(l, 0.0);
-        assert!((rate[1] - (k + 4.0 * g / 3.0) * -1e-3).abs() < 1e-6);
-        assert!((rate[0] - (k - 2.0 * g / 3.0) * -1e-3).abs() < 1e-6);
-        assert!((rate[3] - rate[0]).abs() < 1e-9 && rate[2] == 0.0);
+        assert!((rate.zz - (k + 4.0 * g / 3.0) * -1e-3).abs() < 1e-6);
+        assert!((rate.xx - (k - 2.0 * g / 3.0) * -1e-3).abs() < 1e-6);
+        assert!((rate.hh - rate.xx).abs() < 1e-9 && rate.xz == 0.0);
     }
 }

@@ -21,6 +21,7 @@ use super::water_rates::coupling;
 use super::drucker_prager::DruckerPrager;
 use super::points::{corrected_own, corrected_pair, Ctx, PointSet, SoilParams, SoilPoint, WaterPoint};
 use crate::neighbours::Neighbours;
+use crate::tensor::Sym3;
 use rayon::prelude::*;
 
 /// Inputs of [`soil_forces`]: the soil's points and ghosts with its list,
@@ -214,15 +215,12 @@ pub fn soil_strain_rates(
             } else {
                 0.0
             };
-            let sig = [stress.sxx[i], stress.szz[i], stress.sxz[i], stress.shh[i]];
-            let eps = [lxx, lzz, 0.5 * (lxz + lzx), ehh];
+            let sig = Sym3 { xx: stress.sxx[i], zz: stress.szz[i], xz: stress.sxz[i], hh: stress.shh[i] };
+            let eps = Sym3 { xx: lxx, zz: lzz, xz: 0.5 * (lxz + lzx), hh: ehh };
             let spin = 0.5 * (lxz - lzx);
             let (rate, lambda) = dp.stress_rate(&sig, &eps, spin, stress.youngs[i], stress.cohesion[i]);
             *dn_o = (1.0 - pi.n) * (lxx + lzz + ehh);
-            *dxx_o = rate[0];
-            *dzz_o = rate[1];
-            *dxz_o = rate[2];
-            *dhh_o = rate[3];
+            (*dxx_o, *dzz_o, *dxz_o, *dhh_o) = (rate.xx, rate.zz, rate.xz, rate.hh);
             *lam_o = lambda;
             *kgc_o = super::gradient_correction::correction_from(l.into()).array();
         },

@@ -10,6 +10,7 @@ use crate::physics::points::refresh_velocities;
 use crate::physics::soil_rates::{soil_strain_rates, SoilRatesOut, SoilStressIn};
 use crate::physics::water_rates::{density_gradient, mixture_velocity, water_continuity};
 use crate::scene::DragVelocity;
+use crate::tensor::Sym3;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -187,16 +188,13 @@ impl Simulation {
         let dp = sp.dp;
         (porosity, sxx, szz, sxz, shh, plastic_strain).into_par_iter().enumerate().with_min_len(1024).for_each(|(i, (n, a, b, c, d, ep))| {
             *n += dt * dn[i];
-            let mut sig = [*a + dt * dsxx[i], *b + dt * dszz[i], *c + dt * dsxz[i], *d + dt * dshh[i]];
+            let mut sig = Sym3 { xx: *a + dt * dsxx[i], zz: *b + dt * dszz[i], xz: *c + dt * dsxz[i], hh: *d + dt * dshh[i] };
             let before = invariants(&sig).sqrt_j2;
             let drop = dp.return_map(&mut sig, cohesion[i]);
             // equivalent plastic strain: λ̇/√3 from the flow rule plus the scaled-back part
             let (g, _) = moduli(youngs[i], dp.poisson);
             *ep += dt * lambda_dot[i] / 3f64.sqrt() + drop * before / (3f64.sqrt() * g);
-            *a = sig[0];
-            *b = sig[1];
-            *c = sig[2];
-            *d = sig[3];
+            (*a, *b, *c, *d) = (sig.xx, sig.zz, sig.xz, sig.hh);
         });
     }
 

@@ -239,7 +239,7 @@ def draw_samples(sweep):
 
 # ---- one run (on a worker) -----------------------------------------------
 
-def unpacked(fmu_bytes, threads):
+def unpacked(fmu_bytes):
     """This process's unpacked copy of the FMU: made by the process's first run and kept (in a Dask worker's own folder, which the worker removes when it closes)."""
     try:
         from distributed import get_worker
@@ -248,7 +248,7 @@ def unpacked(fmu_bytes, threads):
     except (ImportError, ValueError):
         parent = pathlib.Path(tempfile.gettempdir())
     digest = hashlib.sha256(fmu_bytes).hexdigest()[:16]
-    d = parent / f"mudline-fmu-{digest}-t{threads}-{os.getpid()}"
+    d = parent / f"mudline-fmu-{digest}-{os.getpid()}"
     if not (d / ".unpacked").is_file():
         with zipfile.ZipFile(io.BytesIO(fmu_bytes)) as z:
             z.extractall(d)
@@ -281,7 +281,7 @@ def run_sample(index, fmu_bytes, start_values, velocity_m_s, to, step_s, threads
 
     result = {"index": index, "parameters": start_values, "threads": None, "message": ""}
     try:
-        d = unpacked(fmu_bytes, threads)
+        d = unpacked(fmu_bytes)
         md = read_model_description(d)
         diameter = float(next(v.start for v in md.modelVariables if v.name == "diameter"))
         diameter = float(start_values.get("diameter", diameter))

@@ -9,7 +9,9 @@ water.pvd and the run's log as DIR.log (the `mudline run` summary line gives
 particles, steps and wall time). The ISO 19905-1 curves come from
 `mudline iso SCENE` (src/reference/bearing_capacity.rs). Writes
 OUT/{sand,clay}_resistance.png, OUT/{sand,clay}_excess_pore_pressure.png,
-OUT/KIND_field_DD.png and prints a Markdown table.
+OUT/KIND_field_DD.png, OUT/KIND_cost.png (each quantity's error against its
+reference over the run's wall time), OUT/cost.csv (the same numbers, which
+fmu-build puts in each FMU's documentation) and prints a Markdown table.
 """
 
 import argparse
@@ -90,6 +92,7 @@ def main():
         cases.setdefault(kind, []).append((float(dd), pathlib.Path(d)))
     table = ["| case | Δd [m] | particles | steps | wall [s] | quantity | SPH | paper | ratio | ISO 19905-1 |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    cost = []
     for kind, runs in cases.items():
         runs.sort(reverse=True)
         to = 0.67 if kind == "sand" else 0.8
@@ -149,11 +152,20 @@ def main():
                           ("resistance at d/D = 0.8 [kPa]", s["resistance"], 0.8, None)]
             for q, vals, target, paper in checks:
                 v = at(x, vals, target)
-                isos = [f"{np.interp(target, iso_dd, curve[c]) / 1e3:.0f}" for c in curve if c.startswith("iso")] \
-                    if "resistance" in q else ["–"]
+                iso_values = [np.interp(target, iso_dd, curve[c]) for c in curve if c.startswith("iso")] if "resistance" in q else []
+                isos = [f"{i / 1e3:.0f}" for i in iso_values] or ["–"]
                 table.append(f"| {kind} | {dd} | {n} | {steps} | {wall:.0f} | {q} | {v / 1e3:.0f} | "
                              f"{f'{paper / 1e3:.0f}' if paper else '–'} | "
                              f"{f'{v / paper:.2f}' if paper else '–'} | {' / '.join(isos)} |")
+                # the reference: the paper's value, else a single ISO 19905-1 value (the clay's
+                # resistance); the sand's two ISO curves bound a band and are not one reference
+                ref, source = (paper, "Wu et al. (2018)") if paper else \
+                    ((iso_values[0], "ISO 19905-1") if len(iso_values) == 1 else (None, None))
+                if ref:
+                    cost.append({"kind": kind, "scene": SCENES[kind].stem, "spacing_m": dd, "particles": n, "steps": steps,
+                                 "wall_s": wall, "quantity": q.replace(" [kPa]", ""), "sph_kpa": v / 1e3,
+                                 "reference_kpa": ref / 1e3, "reference": source, "relative_error": abs(v / ref - 1.0)})
+        cost_plot(out, kind, [c for c in cost if c["kind"] == kind])
         # field pictures from the finest run that reaches the depth (a finest
         # run cut short, as the sand's 0.125 m one, leaves the deeper ones to the next)
         diameter = tomllib.loads(SCENES[kind].read_text())["bodies"][0]["shape"]["diameter_m"]
@@ -186,7 +198,42 @@ def main():
             fig.savefig(out / name, dpi=110)
             plt.close(fig)
             print(f"{name}: t = {t} s, d/D = {ddt:.3f}, max {u.max():.1f} kPa")
+    write_cost(out / "cost.csv", cost)
     print("\n".join(table))
+
+
+def cost_plot(out, kind, rows):
+    """OUT/KIND_cost.png: each quantity's relative error against its reference over the run's wall time."""
+    if not rows:
+        return
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for q in dict.fromkeys(r["quantity"] for r in rows):
+        pts = sorted((r["wall_s"], r["relative_error"], r["spacing_m"]) for r in rows if r["quantity"] == q)
+        ref = next(r["reference"] for r in rows if r["quantity"] == q)
+        ax.loglog([p[0] for p in pts], [max(p[1], 1e-4) for p in pts], "o-", label=f"{q} (against {ref})")
+        for w, e, dd in pts:
+            ax.annotate(f"Δd {dd} m", (w, max(e, 1e-4)), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel("wall time of the run [s] (2 threads)")
+    ax.set_ylabel("|SPH / reference − 1|")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(f"Spudcan in {kind}: error against wall time")
+    fig.tight_layout()
+    fig.savefig(out / f"{kind}_cost.png", dpi=110)
+    plt.close(fig)
+
+
+def write_cost(path, rows):
+    """The cost table (one row per run and quantity) that fmu-build puts in each FMU's documentation."""
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    rows = [{**r, "commit": commit} for r in rows]
+    keys = ["commit", "kind", "scene", "spacing_m", "particles", "steps", "wall_s", "quantity", "sph_kpa", "reference_kpa",
+            "reference", "relative_error"]
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{r[k]:.4g}" if isinstance(r[k], float) else r[k]) for k in keys})
 
 
 if __name__ == "__main__":

@@ -123,7 +123,9 @@ def main():
     table = [line for line in p.stdout.splitlines() if line.startswith("|")]
     md += ["## Against the paper and ISO 19905-1", "", *table, "",
            "Plots: `sand_resistance.png`, `sand_excess_pore_pressure.png`, `clay_resistance.png`, "
-           "`clay_excess_pore_pressure.png` in this folder.", ""]
+           "`clay_excess_pore_pressure.png` in this folder; `sand_cost.png` and `clay_cost.png` draw each "
+           "quantity's error against its reference over the run's wall time, and `cost.csv` holds those numbers "
+           "(fmu-build puts the scene's rows in each FMU's documentation).", ""]
     (out / "runs.md").write_text("\n".join(md))
     print("\n".join(md))
 

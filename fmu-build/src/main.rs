@@ -10,7 +10,7 @@
 //! binaries/linux64/Spudcan.so     libmudline.so, renamed
 //! resources/<scene>.toml          its scene (sand.toml, clay.toml, or the --scene file)
 //! resources/fmu.toml              names that scene
-//! documentation/index.html        variables, units, modes
+//! documentation/index.html        variables, units, modes, the measured cost table (docs/spudcan/cost.csv)
 //! ```
 //!
 //! One FMU per scene because FMI 2.0 has no start value that depends on
@@ -19,7 +19,7 @@
 //! scene's soil.
 
 use clap::Parser;
-use mudline::fmi::model_description::{documentation_html, render};
+use mudline::fmi::model_description::{cost_rows, documentation_html, render, CostRow};
 use mudline::fmi::setup::SpudcanScene;
 use mudline::fmi::{FmuConfig, FMU_CONFIG_FILE, MODEL_IDENTIFIER};
 use mudline::Scene;
@@ -76,6 +76,8 @@ struct Fmu {
     scene: SpudcanScene,
     source: Vec<u8>,
     out: PathBuf,
+    /// Measured spacing → wall time → error rows for its documentation (built-in scenes).
+    cost: Vec<CostRow>,
 }
 
 fn main() -> ExitCode {
@@ -95,6 +97,15 @@ fn root() -> PathBuf {
 fn read_scene(path: &Path) -> Result<SpudcanScene, String> {
     let scene = Scene::from_file(path).map_err(|e| e.to_string())?;
     SpudcanScene::new(scene, path.to_path_buf())
+}
+
+/// The rows of `docs/spudcan/cost.csv` for built-in scene `name` (none if the file is absent).
+fn builtin_cost(root: &Path, name: &str) -> Result<Vec<CostRow>, String> {
+    let path = root.join("docs/spudcan/cost.csv");
+    match std::fs::read_to_string(&path) {
+        Ok(text) => cost_rows(&text, name).map_err(|e| format!("{}: {e}", path.display())),
+        Err(_) => Ok(Vec::new()),
+    }
 }
 
 fn run(args: Args) -> Result<(), String> {
@@ -127,7 +138,8 @@ fn run(args: Args) -> Result<(), String> {
                 }
                 let scene = read_scene(&path).map_err(|e| format!("built-in scene `{name}`: {e}"))?;
                 let out = target.join("fmu").join(format!("{model}.fmu"));
-                fmus.push(Fmu { model: model.to_string(), name: name.to_string(), scene, source: read(&path)?, out });
+                let cost = builtin_cost(&root, name)?;
+                fmus.push(Fmu { model: model.to_string(), name: name.to_string(), scene, source: read(&path)?, out, cost });
             }
         }
         Some(p) => {
@@ -145,7 +157,7 @@ fn run(args: Args) -> Result<(), String> {
             }
             let out = args.out.clone().unwrap_or_else(|| target.join("fmu").join(format!("{stem}.fmu")));
             let model = out.file_stem().and_then(|n| n.to_str()).unwrap_or(MODEL_IDENTIFIER).to_string();
-            fmus.push(Fmu { model, name: stem, scene, source: read(p)?, out });
+            fmus.push(Fmu { model, name: stem, scene, source: read(p)?, out, cost: Vec::new() });
         }
     }
     if fmus.is_empty() {
@@ -194,7 +206,7 @@ fn run(args: Args) -> Result<(), String> {
         }
         let scene_file = format!("{}.toml", f.name);
         let config = FmuConfig { scene: scene_file.clone() }.to_toml();
-        let docs = documentation_html(&f.model, &scene_file, &f.scene);
+        let docs = documentation_html(&f.model, &scene_file, &f.scene, &f.cost);
         pack(&f.out, &[
             ("modelDescription.xml".to_string(), xml.into_bytes(), 0o644),
             (format!("binaries/{platform}/{MODEL_IDENTIFIER}.{ext}"), binary.clone(), 0o755),

@@ -213,7 +213,94 @@ fn describe(v: &super::variables::Variable) -> String {
 
 /// `documentation/index.html` of the FMU `model_name` running the scene in
 /// `resources/<scene_file>`: variables, units, modes, state handling.
-pub fn documentation_html(model_name: &str, scene_file: &str, s: &SpudcanScene) -> String {
+/// One run and quantity of the measured cost table, `docs/spudcan/cost.csv`
+/// (written by `scripts/spudcan_report.py` from `scripts/spudcan_runs.py`'s runs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CostRow {
+    pub commit: String,
+    pub spacing_m: f64,
+    pub particles: u64,
+    pub wall_s: f64,
+    pub quantity: String,
+    pub sph_kpa: f64,
+    pub reference_kpa: f64,
+    pub reference: String,
+    pub relative_error: f64,
+}
+
+/// The rows of `cost.csv` whose `kind` is `kind` (sand, clay). The file is
+/// plain comma-separated values without quoting (its texts hold no commas).
+pub fn cost_rows(csv: &str, kind: &str) -> Result<Vec<CostRow>, String> {
+    let mut lines = csv.lines().filter(|l| !l.trim().is_empty());
+    let head: Vec<&str> = lines.next().ok_or("cost table: empty")?.split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).ok_or(format!("cost table: no `{name}` column"));
+    let [commit, k, dd, n, wall, q, sph, rf, src, err] =
+        ["commit", "kind", "spacing_m", "particles", "wall_s", "quantity", "sph_kpa", "reference_kpa", "reference", "relative_error"].map(col);
+    let (commit, k, dd, n, wall, q, sph, rf, src, err) = (commit?, k?, dd?, n?, wall?, q?, sph?, rf?, src?, err?);
+    let mut rows = Vec::new();
+    for (line_no, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != head.len() {
+            return Err(format!("cost table line {}: {} fields, the header has {}", line_no + 2, f.len(), head.len()));
+        }
+        if f[k] != kind {
+            continue;
+        }
+        let num = |i: usize| f[i].parse::<f64>().map_err(|e| format!("cost table line {}: `{}`: {e}", line_no + 2, f[i]));
+        rows.push(CostRow {
+            commit: f[commit].to_string(),
+            spacing_m: num(dd)?,
+            particles: num(n)? as u64,
+            wall_s: num(wall)?,
+            quantity: f[q].to_string(),
+            sph_kpa: num(sph)?,
+            reference_kpa: num(rf)?,
+            reference: f[src].to_string(),
+            relative_error: num(err)?,
+        });
+    }
+    Ok(rows)
+}
+
+/// The documentation's cost section: spacing → particles → wall time of the
+/// scene's curve → error against the reference, the scene's spacing marked.
+fn cost_html(h: &mut String, cost: &[CostRow], default_spacing_m: f64) {
+    h.push_str("<h2>Cost and accuracy</h2>\n");
+    let Some(first) = cost.first() else {
+        h.push_str(
+            "<p>No measured table is packed for this scene. <code>docs/spudcan/runs.md</code> in the repository has \
+             the shipped scenes' (<code>scripts/spudcan_runs.py</code>).</p>\n",
+        );
+        return;
+    };
+    let _ = writeln!(
+        h,
+        "<p>The scene's penetration curve run with <code>mudline run</code> at each spacing (the <code>spacing</code> \
+         parameter; 2 solver threads, a shared 2-core machine, so the wall times are upper bounds), measured at commit \
+         {} by <code>scripts/spudcan_runs.py</code>. The error is |SPH / reference &minus; 1|; \
+         <code>docs/spudcan.md</code> discusses each gap.</p>\n<table>\n<tr><th>spacing [m]</th><th>particles</th>\
+         <th>wall [s]</th><th>quantity</th><th>SPH [kPa]</th><th>reference [kPa]</th><th>error</th></tr>",
+        escape(&first.commit)
+    );
+    for r in cost {
+        let mark = if (r.spacing_m - default_spacing_m).abs() < 1e-9 { " (this FMU's start value)" } else { "" };
+        let _ = writeln!(
+            h,
+            "<tr><td>{}{mark}</td><td>{}</td><td>{:.0}</td><td>{}</td><td>{:.0}</td><td>{:.0} ({})</td><td>{:.2}</td></tr>",
+            r.spacing_m,
+            r.particles,
+            r.wall_s,
+            escape(&r.quantity),
+            r.sph_kpa,
+            r.reference_kpa,
+            escape(&r.reference),
+            r.relative_error
+        );
+    }
+    h.push_str("</table>\n");
+}
+
+pub fn documentation_html(model_name: &str, scene_file: &str, s: &SpudcanScene, cost: &[CostRow]) -> String {
     let mut h = String::new();
     let _ = writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{} FMU</title>", escape(model_name));
     h.push_str(
@@ -266,6 +353,7 @@ pub fn documentation_html(model_name: &str, scene_file: &str, s: &SpudcanScene) 
          ranges, the scene's particle counts, masses and bodies); one that fails returns fmi2Error naming what is \
          wrong and leaves the instance as it was.</p>\n",
     );
+    cost_html(&mut h, cost, s.scene.simulation.spacing_m);
     h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>unit</th><th>start</th><th>description</th></tr>\n");
     for v in VARIABLES {
         let start = if v.has_start() {
@@ -317,5 +405,53 @@ mod tests {
         assert!(u.chars().all(|c| c == '-' || c.is_ascii_hexdigit() && !c.is_ascii_uppercase()), "{g}");
         assert!(parts[2].starts_with('5'), "version 5: {g}");
         assert!(matches!(parts[3].as_bytes()[0], b'8' | b'9' | b'a' | b'b'), "RFC 4122 variant: {g}");
+    }
+
+    const COST: &str = "commit,kind,scene,spacing_m,particles,steps,wall_s,quantity,sph_kpa,reference_kpa,reference,relative_error\n\
+        abc1234,sand,spudcan_sand,0.5,336,20901,7,resistance at d/D = 0.3,490,550,Wu et al. (2018),0.109\n\
+        abc1234,sand,spudcan_sand,0.25,1344,41637,52,resistance at d/D = 0.3,600,550,Wu et al. (2018),0.0909\n\
+        abc1234,clay,spudcan_clay,0.5,1500,61952,147,resistance at d/D = 0.8,261,184.7,ISO 19905-1,0.413\n";
+
+    #[test]
+    fn cost_rows_keep_one_kind_with_every_field() {
+        let sand = cost_rows(COST, "sand").unwrap();
+        assert_eq!(sand.len(), 2);
+        assert_eq!(
+            sand[1],
+            CostRow {
+                commit: "abc1234".into(),
+                spacing_m: 0.25,
+                particles: 1344,
+                wall_s: 52.0,
+                quantity: "resistance at d/D = 0.3".into(),
+                sph_kpa: 600.0,
+                reference_kpa: 550.0,
+                reference: "Wu et al. (2018)".into(),
+                relative_error: 0.0909,
+            }
+        );
+        assert_eq!(cost_rows(COST, "clay").unwrap()[0].reference, "ISO 19905-1");
+        assert!(cost_rows(COST, "silt").unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_malformed_cost_table_is_refused_with_its_line() {
+        let short = format!("{COST}abc1234,sand,spudcan_sand,0.5\n");
+        assert!(cost_rows(&short, "sand").unwrap_err().contains("line 5: 4 fields"), "{:?}", cost_rows(&short, "sand"));
+        let bad = COST.replace("1344", "many");
+        assert!(cost_rows(&bad, "sand").unwrap_err().contains("`many`"));
+        assert!(cost_rows("kind,spacing_m\n", "sand").unwrap_err().contains("no `commit` column"));
+    }
+
+    #[test]
+    fn the_cost_section_marks_the_scenes_spacing() {
+        let mut h = String::new();
+        cost_html(&mut h, &cost_rows(COST, "sand").unwrap(), 0.25);
+        assert!(h.contains("<tr><td>0.25 (this FMU's start value)</td><td>1344</td><td>52</td>"), "{h}");
+        assert!(h.contains("<tr><td>0.5</td><td>336</td>"), "{h}");
+        assert!(h.contains("commit abc1234"), "{h}");
+        let mut none = String::new();
+        cost_html(&mut none, &[], 0.25);
+        assert!(none.contains("No measured table"), "{none}");
     }
 }

@@ -132,9 +132,10 @@ impl Neighbours {
     }
 
     /// Calls `f(j, is_ghost, point, dx, dz, r²)` for the listed neighbours of i
-    /// still within the support (r² < r2max); dx = x − x_j.
+    /// still within the support (r² < r2max) of `at` = (x, z); dx = x − x_j.
     #[inline(always)]
-    pub fn each<P: HasPos>(&self, i: usize, real: &[P], ghost: &[P], x: f64, z: f64, r2max: f64, mut f: impl FnMut(usize, bool, &P, f64, f64, f64)) {
+    pub fn each<P: HasPos>(&self, i: usize, real: &[P], ghost: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, bool, &P, f64, f64, f64)) {
+        let [x, z] = at;
         // one loop (one call site, so `f` inlines); real entries come first
         let s = i * self.stride;
         let nr = self.count_real[i] as usize;
@@ -153,7 +154,8 @@ impl Neighbours {
 
     /// As [`each`](Self::each), over the real neighbours only.
     #[inline(always)]
-    pub fn each_real<P: HasPos>(&self, i: usize, real: &[P], x: f64, z: f64, r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+    pub fn each_real<P: HasPos>(&self, i: usize, real: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+        let [x, z] = at;
         let s = i * self.stride;
         for &e in &self.entries[s..s + self.count_real[i] as usize] {
             let j = e as usize;
@@ -169,12 +171,13 @@ impl Neighbours {
 
     /// For half-pair sweeps ([`crate::half_pairs`]): calls `f(slot, j,
     /// is_ghost, point, dx, dz, r²)` for the real neighbours j > i within the
-    /// support (so each real pair once over all i), then for the ghosts; `slot`
+    /// support of `at` = (x, z) (so each real pair once over all i), then for the ghosts; `slot`
     /// numbers these upper entries over all particles (for a per-pair cache,
     /// [`Neighbours::upper`]). Real entries are in ascending order (the cell
     /// rows are listed in order).
     #[inline(always)]
-    pub fn each_upper<P: HasPos>(&self, i: usize, real: &[P], ghost: &[P], x: f64, z: f64, r2max: f64, mut f: impl FnMut(usize, usize, bool, &P, f64, f64, f64)) {
+    pub fn each_upper<P: HasPos>(&self, i: usize, real: &[P], ghost: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, usize, bool, &P, f64, f64, f64)) {
+        let [x, z] = at;
         self.each_upper_slot(i, real, ghost, |slot, j, is_ghost, p| {
             let (dx, dz) = (x - p.x(), z - p.z());
             let r2 = dx * dx + dz * dz;

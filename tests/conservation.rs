@@ -504,7 +504,7 @@ fn smoothed_drag_sees_a_water_particles_own_slip_only_through_the_water_mean() {
     let (ds0, ds1, sm_x, sm_z) = run(&wvx, &wvz, true);
     let pa = &w.pts[a];
     let (mut own, mut sum, mut listed) = (0.0, 0.0, false);
-    nb.ww.each_real(a, &w.pts, pa.x, pa.z, kernel.support_sq, |j, q, _, _, r2| {
+    nb.ww.each_real(a, &w.pts, [pa.x, pa.z], kernel.support_sq, |j, q, _, _, r2| {
         listed |= j == a;
         sum += q.area * kernel.w(r2.sqrt());
         if j == a {

@@ -34,7 +34,7 @@ fn every_real_pair_is_visited_once() {
     let mut full = vec![0u32; n];
     for (a, c) in full.iter_mut().enumerate() {
         let p = &pts.pts[a];
-        ww.each(a, &pts.pts, &ghost.pts, p.x, p.z, r2max, |j, is_ghost, _, _, _, _| {
+        ww.each(a, &pts.pts, &ghost.pts, [p.x, p.z], r2max, |j, is_ghost, _, _, _, _| {
             if !is_ghost && j != a {
                 *c += 1;
             }
@@ -44,7 +44,7 @@ fn every_real_pair_is_visited_once() {
         .map(|a| {
             let p = &pts.pts[a];
             let mut c = 0;
-            ww.each(a, &pts.pts, &ghost.pts, p.x, p.z, r2max, |_, is_ghost, _, _, _, _| c += is_ghost as u32);
+            ww.each(a, &pts.pts, &ghost.pts, [p.x, p.z], r2max, |_, is_ghost, _, _, _, _| c += is_ghost as u32);
             c
         })
         .sum();
@@ -57,7 +57,7 @@ fn every_real_pair_is_visited_once() {
         sweep_phase(rows, parity, (&mut seen[..], &mut ghost_seen[..]), &|range, base, acc: &mut (&mut [u32], &mut [u32])| {
             for a in range {
                 let p = &pts.pts[a];
-                ww.each_upper(a, &pts.pts, &ghost.pts, p.x, p.z, r2max, |_, j, is_ghost, _, _, _, _| {
+                ww.each_upper(a, &pts.pts, &ghost.pts, [p.x, p.z], r2max, |_, j, is_ghost, _, _, _, _| {
                     if is_ghost {
                         acc.1[a - base] += 1;
                     } else {

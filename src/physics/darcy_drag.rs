@@ -110,7 +110,7 @@ fn soil_pairs(
 ) {
     let k = ctx.kernel;
     let s = &soil.pts[i];
-    sw.each_real(i, &water.pts, s.x, s.z, k.support_sq, |a, pa, _, _, r2| {
+    sw.each_real(i, &water.pts, [s.x, s.z], k.support_sq, |a, pa, _, _, r2| {
         if pa.k_drag > 0.0 {
             f(a, pa, pair_coefficient(ctx, s, pa, k.w(r2.sqrt())));
         }
@@ -131,7 +131,7 @@ fn water_pairs(
     let k = ctx.kernel;
     let pa = &water.pts[a];
     if pa.k_drag > 0.0 {
-        ws.each_real(a, &soil.pts, pa.x, pa.z, k.support_sq, |i, s, _, _, r2| f(i, s, pair_coefficient(ctx, s, pa, k.w(r2.sqrt()))));
+        ws.each_real(a, &soil.pts, [pa.x, pa.z], k.support_sq, |i, s, _, _, r2| f(i, s, pair_coefficient(ctx, s, pa, k.w(r2.sqrt()))));
     }
 }
 
@@ -205,7 +205,7 @@ fn shepard_velocity<P: super::points::HasPos>(
     kernel: &crate::kernel::Wendland2D,
 ) -> Option<[f64; 2]> {
     let (mut sw, mut sx, mut sz) = (0.0, 0.0, 0.0);
-    nbr.each_real(k, pts, x, z, kernel.support_sq, |j, q, _, _, r2| {
+    nbr.each_real(k, pts, [x, z], kernel.support_sq, |j, q, _, _, r2| {
         let w = area(q) * kernel.w(r2.sqrt());
         (sw, sx, sz) = (sw + w, sx + w * vx[j], sz + w * vz[j]);
     });

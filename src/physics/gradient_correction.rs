@@ -57,7 +57,7 @@ pub fn update<P: HasCorrection + HasVel + Copy + Send + Sync>(
                 l[1] += f * dx * dz;
                 l[2] += f * dz * dz;
             };
-            list.each(a, &set.pts, &ghost.pts, pa.x(), pa.z(), r2max, |_, _, pb, dx, dz, r2| add(pb, dx, dz, r2));
+            list.each(a, &set.pts, &ghost.pts, [pa.x(), pa.z()], r2max, |_, _, pb, dx, dz, r2| add(pb, dx, dz, r2));
             correction_from(l.into()).array()
         }));
     }

@@ -92,7 +92,7 @@ pub fn water_porosity(
             l[1] += m * dx * dz;
             l[2] += m * dz * dz;
         };
-        list.each(a, &soil.pts, &soil_ghost.pts, xa, za, r2max, |_, ghost, p, dx, dz, r2| {
+        list.each(a, &soil.pts, &soil_ghost.pts, [xa, za], r2max, |_, ghost, p, dx, dz, r2| {
             if !ghost {
                 real += p.area * k.w(r2.sqrt()) * ctx.pair_ring(wa, p.w) / if ctx.axisymmetric { wa } else { 1.0 };
             }
@@ -133,7 +133,7 @@ pub fn soil_water_cover(
     (s_real, p_bar).into_par_iter().enumerate().with_min_len(256).for_each(|(i, (s, pb))| {
         let (mut sum, mut all, mut psum) = (0.0, 0.0, 0.0);
         let wi = ctx.ring(x[i]);
-        list.each(i, &water.pts, &water_ghost.pts, x[i], z[i], r2max, |_, ghost, p, _, _, r2| {
+        list.each(i, &water.pts, &water_ghost.pts, [x[i], z[i]], r2max, |_, ghost, p, _, _, r2| {
             let w = p.area * k.w(r2.sqrt());
             if !ghost {
                 // drag pairs carry w̄/w_i (axisymmetric): weight the coverage alike

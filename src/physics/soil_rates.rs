@@ -74,7 +74,7 @@ pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
             ax += txx * gx + txz * gz;
             az += txz * gx + tzz * gz;
         };
-        ss.each(i, &soil.pts, &ghost.pts, pi.x, pi.z, r2max, |_, _, pj, dx, dz, r2| pair(pj, dx, dz, r2));
+        ss.each(i, &soil.pts, &ghost.pts, [pi.x, pi.z], r2max, |_, _, pj, dx, dz, r2| pair(pj, dx, dz, r2));
 
         let mut drag = 0.0;
         if let (Some((w_real, w_ghost)), Some(sw)) = (water, sw) {
@@ -88,7 +88,7 @@ pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
                     drag += pair_coefficient(ctx, pi, pa, wia);
                 }
             };
-            sw.each(i, &w_real.pts, &w_ghost.pts, pi.x, pi.z, r2max, |_, g, pa, dx, dz, r2| coupling(pa, dx, dz, r2, !g));
+            sw.each(i, &w_real.pts, &w_ghost.pts, [pi.x, pi.z], r2max, |_, g, pa, dx, dz, r2| coupling(pa, dx, dz, r2, !g));
         }
         if single {
             // the particle carries its pore water: buoyant weight, saturated inertia,
@@ -193,7 +193,7 @@ pub fn soil_strain_rates(
                     lzz += pj.area * vjz * gz;
                 }
             };
-            ss.each(i, &soil.pts, &ghost.pts, pi.x, pi.z, r2max, |_, _, pj, dx, dz, r2| pair(pj, dx, dz, r2));
+            ss.each(i, &soil.pts, &ghost.pts, [pi.x, pi.z], r2max, |_, _, pj, dx, dz, r2| pair(pj, dx, dz, r2));
             // Hoop strain rate v_r/r from the kernel-averaged v_r (its limit ∂v_r/∂r
             // on the axis): with the particle's own v_r, an odd-even radial mode that
             // the kernel gradient cannot see still drives the hoop stress, and grows.

@@ -472,7 +472,7 @@ impl Walls {
         sums.resize(ghost.len(), [0.0; 3]);
         let r2max = kernel.support_sq;
         for (a, pa) in real.iter().enumerate() {
-            ww.each(a, real, ghost, pa.x, pa.z, r2max, |j, is_ghost, pb, _, dz, r2| {
+            ww.each(a, real, ghost, [pa.x, pa.z], r2max, |j, is_ghost, pb, _, dz, r2| {
                 if is_ghost && self.is_wall_particle(pb.mirror) {
                     let w = kernel.w(r2.sqrt());
                     let s = &mut sums[j];

@@ -241,7 +241,7 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &WaterForcesI
                     drag += pair_coefficient(ctx, pi, pa, wai);
                 }
             };
-            ws.each(a, &s_real.pts, &s_ghost.pts, pa.x, pa.z, r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
+            ws.each(a, &s_real.pts, &s_ghost.pts, [pa.x, pa.z], r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
         }
         az -= g;
         if AXI {
@@ -363,7 +363,7 @@ pub fn density_gradient(
             for a in range {
                 let pa = &water.pts[a];
                 let (mut g, mut l) = ([0.0; 2], [0.0; 3]);
-                ww.each_upper(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, j, is_ghost, pb, dx, dz, r2| {
+                ww.each_upper(a, &water.pts, &ghost.pts, [pa.x, pa.z], r2max, |_, j, is_ghost, pb, dx, dz, r2| {
                     let f = k.grad_factor(r2.sqrt());
                     let ldx = [-f * dx * dx, -f * dx * dz, -f * dz * dz];
                     // f d (x_a − x_b): the same for b (both factors change sign)
@@ -503,7 +503,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
                     pair(j, is_ghost, pb, dx, dz, r2, f, 1.0 / (r2 + eta2));
                 }
             }),
-            None => e.ww.each_upper(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, j, is_ghost, pb, dx, dz, r2| {
+            None => e.ww.each_upper(a, &water.pts, &ghost.pts, [pa.x, pa.z], r2max, |_, j, is_ghost, pb, dx, dz, r2| {
                 pair(j, is_ghost, pb, dx, dz, r2, k.grad_factor(r2.sqrt()), 1.0 / (r2 + eta2));
             }),
         }
@@ -512,7 +512,7 @@ fn continuity_of<const RELAX: bool, const DELTA: bool, const LINEAR: bool>(e: &C
             // density where the support is full (ramped off between 0.97 and
             // 0.90 C0: free surfaces)
             let mut cov = 0.0;
-            e.ww.each(a, &water.pts, &ghost.pts, pa.x, pa.z, r2max, |_, _, pb, _, _, r2| cov += pb.area * k.w(r2.sqrt()));
+            e.ww.each(a, &water.pts, &ghost.pts, [pa.x, pa.z], r2max, |_, _, pb, _, _, r2| cov += pb.area * k.w(r2.sqrt()));
             let full = full_support(cov / c0_cov);
             d += full * relax_per_s * pa.rho * (cov / c0_cov - 1.0);
         }

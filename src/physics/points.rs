@@ -297,6 +297,14 @@ impl<P> PointSet<P> {
     }
 }
 
+/// One phase's real points and their ghosts (mirror images across the
+/// walls), which a neighbour pass reads together.
+#[derive(Clone, Copy, Debug)]
+pub struct PhasePoints<'a, P> {
+    pub real: &'a PointSet<P>,
+    pub ghost: &'a PointSet<P>,
+}
+
 impl<P: Copy + Send + Sync + HasPos> PointSet<P> {
     /// Sorts the records into cell order (records that are not already sorted,
     /// i.e. ghosts); `xs`, `zs` are scratch.

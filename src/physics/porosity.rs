@@ -10,7 +10,7 @@
 //! pore-pressure coupling give the water exactly (1 − n_a)∇p̃ even where the
 //! soil's kernel is cut at the mudline (see `water_rates`).
 
-use super::points::{Ctx, PointSet, SoilPoint, WaterPoint};
+use super::points::{Ctx, PhasePoints, SoilPoint, WaterPoint};
 use crate::neighbours::Neighbours;
 use crate::tensor::Sym2;
 use rayon::prelude::*;
@@ -48,27 +48,29 @@ pub fn floored_inverse(l: Sym2) -> Sym2 {
     Sym2 { xx: i2 + (i1 - i2) * ex * ex, xz: (i1 - i2) * ex * ez, zz: i2 + (i1 - i2) * ez * ez }
 }
 
+/// What [`water_porosity`] writes, per water particle.
+pub struct WaterPorosityOut<'a> {
+    /// Porosity n_a.
+    pub porosity: &'a mut [f64],
+    /// Real-soil coverage S_a (the drag's normalisation).
+    pub s_real: &'a mut [f64],
+    /// Inverse soil moment matrix G_a, [xx, xz, zz].
+    pub coupling_g: &'a mut [[f64; 3]],
+    /// Blend weight χ_a of the Shepard porosity (0 in free water).
+    pub mixture: &'a mut [f64],
+    /// The apparent densities ρ_a = n_a ρ̃_a, under the mixture continuity of
+    /// method.md §2.6: each rescaled by n_a,new / n_a,old, so the intrinsic
+    /// density ρ̃ and the pressure do not change when the soil moves past the
+    /// particle (a particle leaving the soil takes its free-water volume m/ρ̃
+    /// at once, and only the divergence of the mixture's volume flux changes ρ̃).
+    pub keep_intrinsic: Option<&'a mut [f64]>,
+}
+
 /// Porosity n_a, the real-soil coverage S_a and the inverse soil moment matrix
-/// at each water particle (x, z). With `keep_intrinsic` (the apparent
-/// densities ρ_a = n_a ρ̃_a, under the mixture continuity of method.md §2.6)
-/// each ρ_a is rescaled by n_a,new / n_a,old, so the intrinsic density ρ̃ and
-/// the pressure do not change when the soil moves past the particle: a
-/// particle leaving the soil takes its free-water volume m/ρ̃ at once, and
-/// only the divergence of the mixture's volume flux changes ρ̃.
-#[allow(clippy::too_many_arguments)]
-pub fn water_porosity(
-    ctx: &Ctx,
-    soil: &PointSet<SoilPoint>,
-    soil_ghost: &PointSet<SoilPoint>,
-    x: &[f64],
-    z: &[f64],
-    porosity: &mut [f64],
-    s_real: &mut [f64],
-    coupling_g: &mut [[f64; 3]],
-    mixture: &mut [f64],
-    list: &Neighbours,
-    keep_intrinsic: Option<&mut [f64]>,
-) {
+/// at each water particle at (x, z), from the soil's points and ghosts in the
+/// water→soil `list`.
+pub fn water_porosity(ctx: &Ctx, soil: PhasePoints<SoilPoint>, (x, z): (&[f64], &[f64]), out: WaterPorosityOut, list: &Neighbours) {
+    let WaterPorosityOut { porosity, s_real, coupling_g, mixture, keep_intrinsic } = out;
     let k = ctx.kernel;
     let r2max = k.support_sq;
     let mut empty: [f64; 0] = [];
@@ -92,7 +94,7 @@ pub fn water_porosity(
             l[1] += m * dx * dz;
             l[2] += m * dz * dz;
         };
-        list.each(a, &soil.pts, &soil_ghost.pts, [xa, za], r2max, |_, ghost, p, dx, dz, r2| {
+        list.each(a, &soil.real.pts, &soil.ghost.pts, [xa, za], r2max, |_, ghost, p, dx, dz, r2| {
             if !ghost {
                 real += p.area * k.w(r2.sqrt()) * ctx.pair_ring(wa, p.w) / if ctx.axisymmetric { wa } else { 1.0 };
             }
@@ -116,24 +118,15 @@ pub fn water_porosity(
     }
 }
 
-/// Real-water coverage S_i = Σ_a A_a W_ia at each soil particle, and the water
+/// Real-water coverage S_i = Σ_a A_a W_ia at each soil particle at (x, z), and the water
 /// pressure interpolated there, p̄_i = Σ A_a p̃_a W / Σ A_a W (ghosts included).
-pub fn soil_water_cover(
-    ctx: &Ctx,
-    water: &PointSet<WaterPoint>,
-    water_ghost: &PointSet<WaterPoint>,
-    x: &[f64],
-    z: &[f64],
-    s_real: &mut [f64],
-    p_bar: &mut [f64],
-    list: &Neighbours,
-) {
+pub fn soil_water_cover(ctx: &Ctx, water: PhasePoints<WaterPoint>, (x, z): (&[f64], &[f64]), s_real: &mut [f64], p_bar: &mut [f64], list: &Neighbours) {
     let k = ctx.kernel;
     let r2max = k.support_sq;
     (s_real, p_bar).into_par_iter().enumerate().with_min_len(256).for_each(|(i, (s, pb))| {
         let (mut sum, mut all, mut psum) = (0.0, 0.0, 0.0);
         let wi = ctx.ring(x[i]);
-        list.each(i, &water.pts, &water_ghost.pts, [x[i], z[i]], r2max, |_, ghost, p, _, _, r2| {
+        list.each(i, &water.real.pts, &water.ghost.pts, [x[i], z[i]], r2max, |_, ghost, p, _, _, r2| {
             let w = p.area * k.w(r2.sqrt());
             if !ghost {
                 // drag pairs carry w̄/w_i (axisymmetric): weight the coverage alike

@@ -2,7 +2,8 @@
 
 use super::{Simulation, StepError};
 use crate::particles::Water;
-use crate::physics::porosity::{soil_water_cover, water_porosity};
+use crate::physics::points::PhasePoints;
+use crate::physics::porosity::{soil_water_cover, water_porosity, WaterPorosityOut};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -49,16 +50,16 @@ impl Simulation {
         match &self.soil {
             Some(s) => water_porosity(
                 &ctx,
-                &s.pts,
-                &s.ghost,
-                &wa.x,
-                &wa.z,
-                &mut wa.porosity,
-                &mut wa.soil_sum,
-                &mut wa.coupling_g,
-                &mut wa.mixture,
+                PhasePoints { real: &s.pts, ghost: &s.ghost },
+                (&wa.x, &wa.z),
+                WaterPorosityOut {
+                    porosity: &mut wa.porosity,
+                    s_real: &mut wa.soil_sum,
+                    coupling_g: &mut wa.coupling_g,
+                    mixture: &mut wa.mixture,
+                    keep_intrinsic: rescale.then_some(&mut wa.rho[..]),
+                },
                 &self.nbr.ws,
-                rescale.then_some(&mut wa.rho[..]),
             ),
             None => {
                 wa.porosity.iter_mut().for_each(|n| *n = 1.0);
@@ -96,7 +97,7 @@ impl Simulation {
         let (walls, mirror) = (&self.cfg.walls, self.cfg.mirror);
         let pbar = &mut self.work.f64s;
         pbar.resize(s.state.len(), 0.0);
-        soil_water_cover(&ctx, &w.pts, &w.ghost, &s.state.x, &s.state.z, &mut s.state.water_sum, pbar, &self.nbr.sw);
+        soil_water_cover(&ctx, PhasePoints { real: &w.pts, ghost: &w.ghost }, (&s.state.x, &s.state.z), &mut s.state.water_sum, pbar, &self.nbr.sw);
         s.pts.pts.par_iter_mut().zip((s.state.water_sum.par_iter(), pbar.par_iter())).with_min_len(1024).for_each(|(p, (&c, &pb))| {
             p.s_real = c;
             p.p_bar = pb;

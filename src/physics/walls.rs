@@ -218,7 +218,6 @@ fn nearest_edge(s: &Polygon, x: f64, z: f64) -> Option<usize> {
 }
 
 impl Walls {
-    #[allow(clippy::too_many_arguments)]
     pub fn new(x_min: f64, x_max: f64, z_min: f64, z_max: f64, kinds: [WallKind; 4], reach: f64) -> Self {
         let [left, right, bottom, top] = kinds;
         let mut mirrors = Vec::new();
@@ -238,7 +237,6 @@ impl Walls {
     }
 
     /// Adds the polygon of body `body` whose edges mirror the given phases.
-    #[allow(clippy::too_many_arguments)]
     pub fn add_polygon(&mut self, shape: Polygon, water: bool, soil: bool, water_no_slip: bool, soil_no_slip: bool, body: u32) {
         let n = shape.vertices.len();
         let mut edge_mirror = Vec::with_capacity(n);

@@ -28,7 +28,7 @@
 mod common;
 
 use common::Lcg;
-use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragRefine, DragVelocities, Relative};
+use mudline::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragRefine, DragVelocities, Relative, SoilMotion};
 use mudline::physics::points::{PointSet, SoilPoint, WaterPoint};
 use mudline::physics::soil_rates::{soil_forces, SoilForcesIn, SoilForcesOut};
 use mudline::physics::water_rates::{water_forces, WaterForcesIn, WaterForcesOut};
@@ -377,7 +377,7 @@ fn drag_form(axisymmetric: bool, permeability: f64, form: mudline::scene::DragVe
     let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
     let nb = sim.neighbour_lists();
     let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
-    soil_motion_at_particles(s, w, &v, &sim.cfg().ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+    soil_motion_at_particles(s, w, &v, &sim.cfg().ctx().kernel, &nb.ss, &nb.ws, SoilMotion { at_soil: Some(&mut rs[..]), at_water: &mut rw });
     let mut ww = vec![[0.0; 2]; w.pts.len()];
     water_motion_at_particles(w, &v, &sim.cfg().ctx().kernel, &nb.ww, &mut ww);
     let rel = match form {
@@ -441,7 +441,7 @@ fn water_slip_drag_leaves_the_skeletons_non_affine_motion_alone() {
     let (zx, zz) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
     let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
     let v0 = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &zx, water_vz: &zz };
-    soil_motion_at_particles(s, w, &v0, &ctx.kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+    soil_motion_at_particles(s, w, &v0, &ctx.kernel, &nb.ss, &nb.ws, SoilMotion { at_soil: Some(&mut rs[..]), at_water: &mut rw });
     // the water moves with the soil's smoothed velocity at it (ŝ depends on soil velocities only)
     let (wvx, wvz): (Vec<f64>, Vec<f64>) = rw.iter().map(|r| (r[0], r[1])).unzip();
     let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
@@ -487,7 +487,7 @@ fn smoothed_drag_sees_a_water_particles_own_slip_only_through_the_water_mean() {
         let zs = vec![0.0; s.pts.len()];
         let v = DragVelocities { soil_vx: &zs, soil_vz: &zs, water_vx: wvx, water_vz: wvz };
         let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
-        soil_motion_at_particles(s, w, &v, &kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+        soil_motion_at_particles(s, w, &v, &kernel, &nb.ss, &nb.ws, SoilMotion { at_soil: Some(&mut rs[..]), at_water: &mut rw });
         let mut ww = vec![[0.0; 2]; w.pts.len()];
         water_motion_at_particles(w, &v, &kernel, &nb.ww, &mut ww);
         let rel = if smoothed { Relative::Smoothed { at_water: &rw[..], water_at_water: &ww[..] } } else { Relative::WaterSlip { at_water: &rw[..] } };
@@ -714,7 +714,7 @@ fn a_shared_motion_is_not_dragged() {
         let (wvx, wvz): (Vec<f64>, Vec<f64>) = w.pts.iter().map(|p| (uw(p.x, p.z)[0], uw(p.x, p.z)[1])).unzip();
         let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
         let (mut rs, mut rw) = (vec![[0.0; 2]; s.pts.len()], vec![[0.0; 2]; w.pts.len()]);
-        soil_motion_at_particles(s, w, &v, &sim.cfg().ctx().kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+        soil_motion_at_particles(s, w, &v, &sim.cfg().ctx().kernel, &nb.ss, &nb.ws, SoilMotion { at_soil: Some(&mut rs[..]), at_water: &mut rw });
         let (mut ds0, mut ds1) = (vec![0.0; s.pts.len()], vec![0.0; s.pts.len()]);
         let (mut dw0, mut dw1) = (vec![0.0; w.pts.len()], vec![0.0; w.pts.len()]);
         let rel = if corrected { Relative::Corrected { at_soil: &rs[..], at_water: &rw[..] } } else { Relative::Raw };
@@ -772,7 +772,7 @@ fn stiff_corrected_drag_is_stable_and_dissipative() {
         let (e0, mut slip0, mut slip) = (e, 0.0, 0.0);
         for k in 0..200 {
             let v = DragVelocities { soil_vx: &svx, soil_vz: &svz, water_vx: &wvx, water_vz: &wvz };
-            soil_motion_at_particles(s, w, &v, &ctx.kernel, &nb.ss, &nb.ws, Some(&mut rs[..]), &mut rw);
+            soil_motion_at_particles(s, w, &v, &ctx.kernel, &nb.ss, &nb.ws, SoilMotion { at_soil: Some(&mut rs[..]), at_water: &mut rw });
             // rms slip: water velocity relative to the soil motion at it
             slip = (wvx.iter().zip(&wvz).zip(&rw).map(|((x, z), r)| (x - r[0]).powi(2) + (z - r[1]).powi(2)).sum::<f64>() / w.pts.len() as f64).sqrt();
             if k == 0 {

@@ -152,24 +152,31 @@ pub fn soil_motion_at_particles(
     kernel: &crate::kernel::Wendland2D,
     ss: &crate::neighbours::Neighbours,
     ws: &crate::neighbours::Neighbours,
-    at_soil: Option<&mut [[f64; 2]]>,
-    at_water: &mut [[f64; 2]],
+    out: SoilMotion<'_>,
 ) {
+    let SoilMotion { at_soil, at_water } = out;
     // the soil's Shepard mean in particle k's list `nbr` (its own velocity if the list holds no soil)
-    let interpolate = |nbr: &crate::neighbours::Neighbours, k: usize, x: f64, z: f64, own: [f64; 2]| {
-        shepard_velocity(nbr, k, &soil.pts, |q| q.area, v.soil_vx, v.soil_vz, x, z, kernel).unwrap_or(own)
+    let interpolate = |nbr: &crate::neighbours::Neighbours, k: usize, at: [f64; 2], own: [f64; 2]| {
+        shepard_velocity(nbr, k, &soil.pts, |q| q.area, (v.soil_vx, v.soil_vz), at, kernel).unwrap_or(own)
     };
     if let Some(at_soil) = at_soil {
         at_soil.par_iter_mut().enumerate().with_min_len(128).for_each(|(i, out)| {
             let s = &soil.pts[i];
-            *out = interpolate(ss, i, s.x, s.z, [v.soil_vx[i], v.soil_vz[i]]);
+            *out = interpolate(ss, i, [s.x, s.z], [v.soil_vx[i], v.soil_vz[i]]);
         });
     }
     at_water.par_iter_mut().enumerate().with_min_len(128).for_each(|(a, out)| {
         let pa = &water.pts[a];
         let own = [v.water_vx[a], v.water_vz[a]];
-        *out = if pa.k_drag > 0.0 { interpolate(ws, a, pa.x, pa.z, own) } else { own };
+        *out = if pa.k_drag > 0.0 { interpolate(ws, a, [pa.x, pa.z], own) } else { own };
     });
+}
+
+/// Where [`soil_motion_at_particles`] writes ŝ: at each soil particle (if
+/// asked for; only [`Relative::Corrected`] reads it) and at each water particle.
+pub struct SoilMotion<'a> {
+    pub at_soil: Option<&'a mut [[f64; 2]]>,
+    pub at_water: &'a mut [[f64; 2]],
 }
 
 /// The relative velocity the drag of a pair (i, a) acts on (`soil.drag_velocity`),
@@ -189,23 +196,21 @@ pub enum Relative<'a> {
     Smoothed { at_water: &'a [[f64; 2]], water_at_water: &'a [[f64; 2]] },
 }
 
-/// Shepard mean Σ A_j W_kj v_j / Σ A_j W_kj over the real points `pts` in
-/// particle k's list `nbr`, or None if the list holds none of them.
-#[allow(clippy::too_many_arguments)]
+/// Shepard mean Σ A_j W_kj v_j / Σ A_j W_kj of the velocities (vx, vz) of
+/// the real points `pts` in the list `nbr` of particle k at `at`, or None if
+/// the list holds none of them.
 #[inline]
 fn shepard_velocity<P: super::points::HasPos>(
     nbr: &crate::neighbours::Neighbours,
     k: usize,
     pts: &[P],
     area: impl Fn(&P) -> f64,
-    vx: &[f64],
-    vz: &[f64],
-    x: f64,
-    z: f64,
+    (vx, vz): (&[f64], &[f64]),
+    at: [f64; 2],
     kernel: &crate::kernel::Wendland2D,
 ) -> Option<[f64; 2]> {
     let (mut sw, mut sx, mut sz) = (0.0, 0.0, 0.0);
-    nbr.each_real(k, pts, [x, z], kernel.support_sq, |j, q, _, _, r2| {
+    nbr.each_real(k, pts, at, kernel.support_sq, |j, q, _, _, r2| {
         let w = area(q) * kernel.w(r2.sqrt());
         (sw, sx, sz) = (sw + w, sx + w * vx[j], sz + w * vz[j]);
     });
@@ -226,7 +231,7 @@ pub fn water_motion_at_particles(
     out.par_iter_mut().enumerate().with_min_len(128).for_each(|(a, o)| {
         let pa = &water.pts[a];
         let own = [v.water_vx[a], v.water_vz[a]];
-        *o = if pa.k_drag > 0.0 { shepard_velocity(ww, a, &water.pts, |q| q.area, v.water_vx, v.water_vz, pa.x, pa.z, kernel).unwrap_or(own) } else { own };
+        *o = if pa.k_drag > 0.0 { shepard_velocity(ww, a, &water.pts, |q| q.area, (v.water_vx, v.water_vz), [pa.x, pa.z], kernel).unwrap_or(own) } else { own };
     });
 }
 
@@ -335,19 +340,10 @@ pub struct DragRefine {
     pub residual_end_m_s: f64,
 }
 
-/// y = L v (both components), L the drag Laplacian of the real soil–water pairs.
-#[allow(clippy::too_many_arguments)]
-fn drag_laplacian(
-    ctx: &Ctx,
-    soil: &PointSet<SoilPoint>,
-    water: &PointSet<WaterPoint>,
-    vx: &[f64],
-    vz: &[f64],
-    yx: &mut [f64],
-    yz: &mut [f64],
-    sw: &crate::neighbours::Neighbours,
-    ws: &crate::neighbours::Neighbours,
-) {
+/// y = L v (both components, soil entries first, then water), L the drag
+/// Laplacian of the real soil–water pairs.
+fn drag_laplacian(pairs: &DragPairs<'_>, (vx, vz): (&[f64], &[f64]), (yx, yz): (&mut [f64], &mut [f64])) {
+    let DragPairs { ctx, soil, water, sw, ws, .. } = *pairs;
     let ns = soil.pts.len();
     let (ysx, ywx) = yx.split_at_mut(ns);
     let (ysz, ywz) = yz.split_at_mut(ns);
@@ -385,7 +381,7 @@ impl DragRefine {
     /// backward-Euler solution, until the preconditioned residual is below
     /// `tol_m_s` or after `max_iterations`.
     pub fn solve(&mut self, pairs: &DragPairs<'_>, tau: f64, out: DragChange<'_>, tol_m_s: f64, max_iterations: usize) {
-        let DragPairs { ctx, soil, water, soil_drag_total, water_drag_total, v, sw, ws } = *pairs;
+        let DragPairs { soil, water, soil_drag_total, water_drag_total, v, .. } = *pairs;
         let DragChange { soil: soil_dv, water: water_dv } = out;
         let (ns, nw) = (soil.pts.len(), water.pts.len());
         let n = ns + nw;
@@ -407,7 +403,7 @@ impl DragRefine {
         }
         let total_mass: f64 = self.m.iter().sum();
         // r = M v* − (M + τL) v' = −M δ − τ L v'
-        drag_laplacian(ctx, soil, water, &self.vx, &self.vz, &mut self.qx, &mut self.qz, sw, ws);
+        drag_laplacian(pairs, (&self.vx, &self.vz), (&mut self.qx, &mut self.qz));
         for k in 0..n {
             let (dx, dz) = if k < ns { (soil_dv.0[k], soil_dv.1[k]) } else { (water_dv.0[k - ns], water_dv.1[k - ns]) };
             self.rx[k] = -self.m[k] * dx - tau * self.qx[k];
@@ -433,7 +429,7 @@ impl DragRefine {
         while self.iterations < max_iterations {
             self.iterations += 1;
             // q = (M + τ L) p
-            drag_laplacian(ctx, soil, water, &self.px, &self.pz, &mut self.qx, &mut self.qz, sw, ws);
+            drag_laplacian(pairs, (&self.px, &self.pz), (&mut self.qx, &mut self.qz));
             for k in 0..n {
                 self.qx[k] = self.m[k] * self.px[k] + tau * self.qx[k];
                 self.qz[k] = self.m[k] * self.pz[k] + tau * self.qz[k];

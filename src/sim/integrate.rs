@@ -4,7 +4,7 @@
 use super::phases::{SoilPhase, WaterPhase};
 use super::{Phase, Simulation, StepError};
 use crate::particles::Soil;
-use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragVelocities, Relative};
+use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragVelocities, Relative, SoilMotion};
 use crate::physics::drucker_prager::{invariants, moduli};
 use crate::physics::points::refresh_velocities;
 use crate::physics::soil_rates::{soil_strain_rates, SoilRatesOut, SoilStressIn};
@@ -69,12 +69,12 @@ impl Simulation {
                 DragVelocity::Corrected => {
                     at_s.resize(s.state.len(), [0.0; 2]);
                     at_w.resize(w.state.len(), [0.0; 2]);
-                    soil_motion_at_particles(&s.pts, &w.pts, &v, &ctx.kernel, &nb.ss, &nb.ws, Some(&mut at_s[..]), at_w);
+                    soil_motion_at_particles(&s.pts, &w.pts, &v, &ctx.kernel, &nb.ss, &nb.ws, SoilMotion { at_soil: Some(&mut at_s[..]), at_water: at_w });
                     Relative::Corrected { at_soil: &at_s[..], at_water: &at_w[..] }
                 }
                 form @ (DragVelocity::WaterSlip | DragVelocity::Smoothed) => {
                     at_w.resize(w.state.len(), [0.0; 2]);
-                    soil_motion_at_particles(&s.pts, &w.pts, &v, &ctx.kernel, &nb.ss, &nb.ws, None, at_w);
+                    soil_motion_at_particles(&s.pts, &w.pts, &v, &ctx.kernel, &nb.ss, &nb.ws, SoilMotion { at_soil: None, at_water: at_w });
                     if form == DragVelocity::Smoothed {
                         let ww_at_w = &mut self.work.water_motion;
                         ww_at_w.resize(w.state.len(), [0.0; 2]);
@@ -149,7 +149,7 @@ impl Simulation {
         let v = DragVelocities { soil_vx: &s.state.vx, soil_vz: &s.state.vz, water_vx: &w.state.vx, water_vz: &w.state.vz };
         let at_w = &mut self.work.soil_motion.1;
         at_w.resize(w.state.len(), [0.0; 2]);
-        soil_motion_at_particles(&s.pts, &w.pts, &v, &ctx.kernel, &self.nbr.ss, &self.nbr.ws, None, at_w);
+        soil_motion_at_particles(&s.pts, &w.pts, &v, &ctx.kernel, &self.nbr.ss, &self.nbr.ws, SoilMotion { at_soil: None, at_water: at_w });
         let [_, _, bx, bz] = &mut self.work.dv;
         bx.resize(w.state.len(), 0.0);
         bz.resize(w.state.len(), 0.0);

@@ -19,7 +19,7 @@ use super::artificial_viscosity::monaghan;
 use super::darcy_drag::pair_coefficient;
 use super::water_rates::coupling;
 use super::drucker_prager::DruckerPrager;
-use super::points::{corrected_own, corrected_pair, Ctx, PointSet, SoilParams, SoilPoint, WaterPoint};
+use super::points::{corrected_own, corrected_pair, Ctx, PhasePoints, PointSet, SoilParams, SoilPoint, WaterPoint};
 use crate::neighbours::Neighbours;
 use crate::tensor::Sym3;
 use rayon::prelude::*;
@@ -138,13 +138,13 @@ pub struct SoilStressIn<'a> {
 pub fn soil_strain_rates(
     ctx: &Ctx,
     sp: &SoilParams,
-    soil: &PointSet<SoilPoint>,
-    ghost: &PointSet<SoilPoint>,
+    points: PhasePoints<SoilPoint>,
     stress: SoilStressIn,
     out: SoilRatesOut,
     ss: &Neighbours,
     mirrors: &[super::walls::Mirror],
 ) {
+    let PhasePoints { real: soil, ghost } = points;
     let k = ctx.kernel;
     let r2max = k.support_sq;
     let axi = ctx.axisymmetric;

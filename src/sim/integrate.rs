@@ -6,7 +6,7 @@ use super::{Phase, Simulation, StepError};
 use crate::particles::Soil;
 use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragVelocities, Relative, SoilMotion};
 use crate::physics::drucker_prager::{invariants, moduli};
-use crate::physics::points::refresh_velocities;
+use crate::physics::points::{refresh_velocities, PhasePoints};
 use crate::physics::soil_rates::{soil_strain_rates, SoilRatesOut, SoilStressIn};
 use crate::physics::water_rates::{density_gradient, mixture_velocity, water_continuity};
 use crate::scene::DragVelocity;
@@ -167,8 +167,7 @@ impl Simulation {
         soil_strain_rates(
             &ctx,
             sp,
-            pts,
-            ghost,
+            PhasePoints { real: pts, ghost },
             SoilStressIn { sxx, szz, sxz, shh, youngs, cohesion },
             SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc },
             &self.nbr.ss,

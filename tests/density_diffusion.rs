@@ -17,7 +17,7 @@ mod common;
 
 use common::Lcg;
 use mudline::physics::points::{PointSet, WaterParams, WaterPoint};
-use mudline::physics::water_rates::{density_gradient, water_continuity};
+use mudline::physics::water_rates::{density_gradient, water_continuity, ContinuityIn};
 use mudline::{Scene, Simulation};
 
 /// A 3 m × 3 m block of water at Δd = 0.1 m (optionally with soil in its lower
@@ -126,7 +126,8 @@ fn delta_rate(sim: &Simulation, linear: bool) -> (Vec<f64>, PointSet<WaterPoint>
     }
     let mut rate = vec![0.0; pts.pts.len()];
     let mut kgc = vec![[0.0; 3]; pts.pts.len()];
-    water_continuity(&ctx, &wp, &pts, &ghost, &mut rate, 1.0, &mut kgc, &mut Vec::new(), &nb.ww, 0.0, None, None);
+    let e = ContinuityIn { ctx: &ctx, wp: &wp, water: &pts, ghost: &ghost, ww: &nb.ww, relax_per_s: 0.0, cache: None, moments: None };
+    water_continuity(&e, &mut rate, 1.0, &mut kgc, &mut Vec::new());
     (rate, pts)
 }
 

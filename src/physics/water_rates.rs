@@ -262,22 +262,8 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &WaterForcesI
 /// Also returns, in `kgc`, the gradient correction of the current positions
 /// for the next step (one pass fewer per step than a separate correction pass).
 /// Water–water pairs in a half-pair sweep; `rate` is scratch (dρ/dt).
-pub fn water_continuity(
-    ctx: &Ctx,
-    wp: &WaterParams,
-    water: &PointSet<WaterPoint>,
-    ghost: &PointSet<WaterPoint>,
-    rho: &mut [f64],
-    dt: f64,
-    kgc: &mut [[f64; 3]],
-    rate: &mut Vec<[f64; 2]>,
-    ww: &Neighbours,
-    relax_per_s: f64,
-    cache: Option<&PairCache>,
-    moments: Option<&[[f64; 3]]>,
-) {
-    let cache = cache.map(|c| &c.slots[..]);
-    let e = ContinuityIn { ctx, wp, water, ghost, ww, relax_per_s, cache, moments };
+pub fn water_continuity(e: &ContinuityIn<'_>, rho: &mut [f64], dt: f64, kgc: &mut [[f64; 3]], rate: &mut Vec<[f64; 2]>) {
+    let ContinuityIn { ctx, wp, water, relax_per_s, moments, .. } = *e;
     // packing relaxation and δ-SPH are fixed for a run: compiled out of the
     // pair loop when off
     let delta_on = wp.delta * ctx.kernel.h * wp.tait.c0 > 0.0;
@@ -295,7 +281,7 @@ pub fn water_continuity(
     let rows = Rows { starts: &water.idx.start, nx: ctx.grid.nx };
     for parity in 0..2 {
         let acc: ContinuityAcc = (&mut rate[..], &mut *kgc);
-        sweep_phase(rows, parity, acc, &|range, base, acc: &mut ContinuityAcc| one(&e, range, base, acc));
+        sweep_phase(rows, parity, acc, &|range, base, acc: &mut ContinuityAcc| one(e, range, base, acc));
     }
     // The plain divergence of a linear velocity field is m0 = 0.964 of the
     // true one where the support is full (`Wendland2D::lattice_divergence`):
@@ -410,19 +396,21 @@ pub fn density_gradient(
     });
 }
 
-/// Inputs of [`water_continuity`].
-struct ContinuityIn<'a> {
-    ctx: &'a Ctx<'a>,
-    wp: &'a WaterParams,
-    water: &'a PointSet<WaterPoint>,
-    ghost: &'a PointSet<WaterPoint>,
-    ww: &'a Neighbours,
-    relax_per_s: f64,
-    /// The force pass's [`PairCache`] of these positions, if it ran.
-    cache: Option<&'a [f64]>,
+/// Inputs of [`water_continuity`]: the water's points and ghosts with its list.
+#[derive(Clone, Copy)]
+pub struct ContinuityIn<'a> {
+    pub ctx: &'a Ctx<'a>,
+    pub wp: &'a WaterParams,
+    pub water: &'a PointSet<WaterPoint>,
+    pub ghost: &'a PointSet<WaterPoint>,
+    pub ww: &'a Neighbours,
+    /// Rate of the packing relaxation [1/s] (0: off).
+    pub relax_per_s: f64,
+    /// The slots of the force pass's [`PairCache`] of these positions, if it ran.
+    pub cache: Option<&'a [f64]>,
     /// The moment matrices L of these positions, if [`density_gradient`]
     /// summed them already (the same sums in the same order): not summed again.
-    moments: Option<&'a [[f64; 3]]>,
+    pub moments: Option<&'a [[f64; 3]]>,
 }
 
 /// dρ/dt and the moment matrix L of the particles of `range`, and their

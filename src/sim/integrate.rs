@@ -8,7 +8,7 @@ use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_moti
 use crate::physics::drucker_prager::{invariants, moduli};
 use crate::physics::points::{refresh_velocities, PhasePoints};
 use crate::physics::soil_rates::{soil_strain_rates, SoilRatesOut, SoilStressIn};
-use crate::physics::water_rates::{density_gradient, mixture_velocity, water_continuity};
+use crate::physics::water_rates::{density_gradient, mixture_velocity, water_continuity, ContinuityIn};
 use crate::scene::DragVelocity;
 use crate::tensor::Sym3;
 use rayon::prelude::*;
@@ -131,9 +131,17 @@ impl Simulation {
         if wp.delta_linear {
             density_gradient(&ctx, pts, ghost, &mut work.rho_grad, &mut work.corr, mirrors, &self.nbr.ww);
         }
-        let cache = self.cfg.pair_cache.then_some(&work.pair_cache);
-        let corr = wp.delta_linear.then_some(&work.corr[..]);
-        water_continuity(&ctx, wp, pts, ghost, &mut w.rho, dt, &mut w.kgc, &mut work.rho_rate, &self.nbr.ww, wp.packing_relax / dt, cache, corr);
+        let e = ContinuityIn {
+            ctx: &ctx,
+            wp,
+            water: pts,
+            ghost,
+            ww: &self.nbr.ww,
+            relax_per_s: wp.packing_relax / dt,
+            cache: self.cfg.pair_cache.then_some(&work.pair_cache.slots[..]),
+            moments: wp.delta_linear.then_some(&work.corr[..]),
+        };
+        water_continuity(&e, &mut w.rho, dt, &mut w.kgc, &mut work.rho_rate);
     }
 
     /// The mixture continuity (`water.continuity = "mixture"`): the

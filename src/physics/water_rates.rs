@@ -123,21 +123,17 @@ pub struct WaterForcesOut<'a> {
 ///      + m_a m_b Π/w̄ ∇W − m_a m_b μ (n_a + n_b)/(ρ_a ρ_b w̄) x·∇W/(r² + η²) v_ab:
 /// a receives −F_ab; b receives F_ab less the difference of the two
 /// particles' p̂ terms, 2 A_a A_b (χ w p̂|_b − χ w p̂|_a) ∇W (returned
-/// third: the consistent difference form is one-sided). r, f = (1/r) dW/dr
-/// and 1/(r² + η²) come from the caller, which caches f for the continuity
-/// pass.
+/// third: the consistent difference form is one-sided). The geometry comes
+/// from the caller, which caches f for the continuity pass.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
     k: &crate::kernel::Wendland2D,
     wp: &WaterParams,
     pa: &WaterPoint,
     pb: &WaterPoint,
-    dx: f64,
-    dz: f64,
-    r2: f64,
-    (r, f, inv_r2e): (f64, f64, f64),
+    geometry: PairGeometry,
 ) -> (f64, f64, f64, f64) {
+    let PairGeometry { dx, dz, r2, r, f, inv_r2e } = geometry;
     let h = k.h;
     let mu = wp.viscosity;
     let (gx, gz) = corrected_pair([pa.m11, pa.m12, pa.m22], [pb.m11, pb.m12, pb.m22], f * dx, f * dz);
@@ -176,6 +172,21 @@ fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
     (fx, fz, dph * gx, dph * gz)
 }
 
+/// Geometry of a water pair (a, b) within the support, for [`water_pair`].
+#[derive(Clone, Copy)]
+struct PairGeometry {
+    /// x_a − x_b, z_a − z_b [m].
+    dx: f64,
+    dz: f64,
+    /// r² and r.
+    r2: f64,
+    r: f64,
+    /// f = (1/r) dW/dr.
+    f: f64,
+    /// 1/(r² + η²).
+    inv_r2e: f64,
+}
+
 /// Forces on the water particles of `range` and their shares on upper
 /// neighbours (accumulators of particle b at b − base). AXI: axisymmetric
 /// (w̄ ≠ 1, hoop term); VISC: μ > 0; AP: artificial pressure on (ε > 0; with
@@ -209,7 +220,7 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &WaterForcesI
             if let Some(c) = cache.as_mut() {
                 *c.at(slot) = f;
             }
-            let (x, z, dpx, dpz) = water_pair::<AXI, VISC, AP>(&k, wp, pa, pb, dx, dz, r2, (r, f, inv_r2e));
+            let (x, z, dpx, dpz) = water_pair::<AXI, VISC, AP>(&k, wp, pa, pb, PairGeometry { dx, dz, r2, r, f, inv_r2e });
             fx -= x;
             fz -= z;
             if is_ghost {

@@ -5,7 +5,7 @@
 //! Sequential: few particles touch, and the sums stay in a fixed order.
 
 use super::buried_faces::{hydrostatic_face_force, mixture_share};
-use super::contact::{contact_force, ContactStep, Normal, Stick};
+use super::contact::{contact_force, ContactLaw, ContactParticle, ContactStep, Normal, Stick};
 use super::{Body, Polygon};
 use crate::grid::{CellGrid, CellIndex};
 use crate::particles::Water;
@@ -80,6 +80,7 @@ impl<'a> Surface<'a> {
         let (b, bbox, reach) = (self.body, self.shape.bbox, self.reach_m);
         let [c0x, c0z, c1x, c1z] = self.cells;
         let vb = b.velocity_m_s;
+        let law = ContactLaw { d0, damping: b.contact_damping, friction, normal_form: b.normal, stick: b.stick };
         let mut acc = Touch::default();
         for cz in c0z..=c1z {
             let lo = p.idx.start[cz * grid.nx + c0x] as usize;
@@ -97,7 +98,7 @@ impl<'a> Surface<'a> {
                 // the predictor normal also catches a particle about to cross d0
                 if sd < d0 || (b.normal == Normal::Predictor && sd < 2.0 * d0) {
                     let v_rel = [p.vx[i] - vb[0], p.vz[i] - vb[1]];
-                    let f = contact_force(m, sd, n, v_rel, [p.ax[i], p.az[i]], d0, b.contact_damping, friction, step, b.normal, b.stick);
+                    let f = contact_force(&law, &ContactParticle { mass: m, signed_distance: sd, normal: n, v_rel, a_rel: [p.ax[i], p.az[i]] }, step);
                     if f != [0.0, 0.0] {
                         p.ax[i] += f[0] / m;
                         p.az[i] += f[1] / m;
@@ -145,10 +146,11 @@ pub fn bodies_touch(bodies: &mut [Body], mut soil: Option<&mut Particles<'_>>, m
 /// it: the sand spudcan at d/D 0.67 (Δd 0.25 m) pressed a bottom particle
 /// from z = 0.125 to 0.004 m, at porosity 0.12 and σ'zz = −17.7 MPa.
 pub fn soil_backstop(walls: &Walls, s: &mut Particles<'_>, d0: f64, step: ContactStep) {
+    let law = ContactLaw { d0, damping: 0.0, friction: 0.0, normal_form: Normal::Predictor, stick: Stick::Velocity };
     for i in 0..s.x.len() {
         let m = s.mass[i];
         walls.solid_edges_within(s.x[i], s.z[i], 2.0 * d0, |sd, n| {
-            let f = contact_force(m, sd, n, [s.vx[i], s.vz[i]], [s.ax[i], s.az[i]], d0, 0.0, 0.0, step, Normal::Predictor, Stick::Velocity);
+            let f = contact_force(&law, &ContactParticle { mass: m, signed_distance: sd, normal: n, v_rel: [s.vx[i], s.vz[i]], a_rel: [s.ax[i], s.az[i]] }, step);
             if f != [0.0, 0.0] {
                 s.ax[i] += f[0] / m;
                 s.az[i] += f[1] / m;

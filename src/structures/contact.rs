@@ -81,25 +81,40 @@ pub struct ContactStep {
     pub tau: f64,
 }
 
+/// What a surface applies to every particle it touches: the same for all of
+/// them in one contact pass.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactLaw {
+    /// Contact distance d0 [m].
+    pub d0: f64,
+    /// Damping ς of the normal penalty.
+    pub damping: f64,
+    /// Coulomb friction coefficient ξ.
+    pub friction: f64,
+    /// The forms of the normal and of the tangential trial force.
+    pub normal_form: Normal,
+    pub stick: Stick,
+}
+
+/// A particle against the surface: mass [kg], signed distance [m], the
+/// surface's unit normal, and its velocity and acceleration relative to the
+/// surface (`a_rel`, from every other force, enters the `predictor` forms only).
+#[derive(Clone, Copy, Debug)]
+pub struct ContactParticle {
+    pub mass: f64,
+    pub signed_distance: f64,
+    pub normal: [f64; 2],
+    pub v_rel: [f64; 2],
+    pub a_rel: [f64; 2],
+}
+
 /// Contact force on a particle [N] (ring force in axisymmetric scenes), or
 /// [0, 0] when it is farther than d0 (`penalty`) or will not be within d0
-/// after the step (`predictor`). `a_rel` (the acceleration from every
-/// other force) enters the `predictor` forms only.
-#[allow(clippy::too_many_arguments)]
+/// after the step (`predictor`).
 #[inline]
-pub fn contact_force(
-    mass: f64,
-    signed_distance: f64,
-    normal: [f64; 2],
-    v_rel: [f64; 2],
-    a_rel: [f64; 2],
-    d0: f64,
-    damping: f64,
-    friction: f64,
-    step: ContactStep,
-    normal_form: Normal,
-    stick: Stick,
-) -> [f64; 2] {
+pub fn contact_force(law: &ContactLaw, particle: &ContactParticle, step: ContactStep) -> [f64; 2] {
+    let ContactLaw { d0, damping, friction, normal_form, stick } = *law;
+    let ContactParticle { mass, signed_distance, normal, v_rel, a_rel } = *particle;
     let ContactStep { dt_contact, tau } = step;
     let pen = d0 - signed_distance;
     let k = 2.0 * mass / (dt_contact * dt_contact);
@@ -147,30 +162,31 @@ mod tests {
         // outside d0: nothing
         let (dt, tau) = (1e-3, 0.9e-3);
         let st = ContactStep { dt_contact: dt, tau };
-        const P: Stick = Stick::Predictor;
-        assert_eq!(contact_force(1.0, 0.06, n, [0.0, -1.0], [0.0; 2], 0.05, 0.05, 0.5, st, Normal::Penalty, P), [0.0, 0.0]);
+        let law = ContactLaw { d0: 0.05, damping: 0.05, friction: 0.5, normal_form: Normal::Penalty, stick: Stick::Predictor };
+        let on = |mass, signed_distance, v_rel, a_rel| ContactParticle { mass, signed_distance, normal: n, v_rel, a_rel };
+        assert_eq!(contact_force(&law, &on(1.0, 0.06, [0.0, -1.0], [0.0; 2]), st), [0.0, 0.0]);
         // penetration 0.01 m, no tangential motion
-        let f = contact_force(2.0, 0.04, n, [0.0, -0.1], [0.0, -9.81], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
+        let f = contact_force(&law, &on(2.0, 0.04, [0.0, -0.1], [0.0, -9.81]), st);
         assert!((f[1] - 0.95 * 2.0 * 2.0 / 1e-6 * 0.01).abs() < 1e-6 && f[0] == 0.0);
         // sliding fast: tangential force capped at ξ|F_n| and opposes the slip
-        let f = contact_force(2.0, 0.04, n, [30.0, 0.0], [0.0; 2], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
+        let f = contact_force(&law, &on(2.0, 0.04, [30.0, 0.0], [0.0; 2]), st);
         assert!((f[0] + 0.5 * f[1]).abs() < 1e-6 * f[1]);
         // slow slip under a steady tangential push below the cap: the stick
         // force stops the slip within the kick and holds the push (static
         // friction), v_τ + τ (a_τ + F_τ/m) = 0
         let (v, a) = (1e-5, 3.0);
-        let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, -9.81], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
+        let f = contact_force(&law, &on(2.0, 0.04, [v, 0.0], [a, -9.81]), st);
         assert!((v + tau * (a + f[0] / 2.0)).abs() < 1e-15);
         // at rest under that push: the stick force is the push, −m a_τ
-        let f = contact_force(2.0, 0.04, n, [0.0, 0.0], [a, 0.0], 0.05, 0.05, 0.5, st, Normal::Penalty, P);
+        let f = contact_force(&law, &on(2.0, 0.04, [0.0, 0.0], [a, 0.0]), st);
         assert!((f[0] + 2.0 * a).abs() < 1e-12);
         // the velocity form: the slip stopped within the kick, −m v/τ, blind to
         // the push (not reversed: the printed 2m/Δt sent v to −v every step)
-        let f = contact_force(2.0, 0.04, n, [v, 0.0], [a, 0.0], 0.05, 0.05, 0.5, st, Normal::Penalty, Stick::Velocity);
+        let f = contact_force(&ContactLaw { stick: Stick::Velocity, ..law }, &on(2.0, 0.04, [v, 0.0], [a, 0.0]), st);
         assert!((f[0] + 2.0 * v / tau).abs() < 1e-12);
         assert!((v + tau * f[0] / 2.0).abs() < 1e-15);
         // frictionless (water): purely normal
-        let f = contact_force(2.0, 0.04, n, [3.0, 0.0], [1.0, 0.0], 0.05, 0.05, 0.0, st, Normal::Penalty, P);
+        let f = contact_force(&ContactLaw { friction: 0.0, ..law }, &on(2.0, 0.04, [3.0, 0.0], [1.0, 0.0]), st);
         assert_eq!(f[0], 0.0);
     }
 
@@ -179,11 +195,12 @@ mod tests {
         let n = [0.6, 0.8];
         let (m, d0, sd) = (3.0, 0.05, 0.03);
         let st = ContactStep { dt_contact: 1e-3, tau: 0.8e-3 };
-        let form = Normal::Predictor;
+        let law = ContactLaw { d0, damping: 0.05, friction: 0.0, normal_form: Normal::Predictor, stick: Stick::Velocity };
+        let on = |signed_distance, v_rel, a_rel| ContactParticle { mass: m, signed_distance, normal: n, v_rel, a_rel };
         // approaching (at 2 and 0.54 m/s) or at rest, pushed into the surface:
         // after the kick and the drift it stands exactly at d0, whatever it brought
         for (v, a) in [([-1.2, -1.6], [-3.0, -4.0]), ([0.3, -0.9], [5.0, -20.0]), ([0.0, 0.0], [0.0, -9.81])] {
-            let f = contact_force(m, sd, n, v, a, d0, 0.05, 0.0, st, form, Stick::Velocity);
+            let f = contact_force(&law, &on(sd, v, a), st);
             let vn = |u: [f64; 2]| u[0] * n[0] + u[1] * n[1];
             let vn_after = vn(v) + st.tau * (vn(a) + vn(f) / m);
             let sd_after = sd + vn_after * st.dt_contact;
@@ -192,22 +209,22 @@ mod tests {
             assert!((f[0] * n[1] - f[1] * n[0]).abs() < 1e-12 * vn(f).abs());
         }
         // leaving faster than pen/Δt (50 against 20 m/s): the contact never pulls
-        let f = contact_force(m, sd, n, [30.0, 40.0], [0.0; 2], d0, 0.05, 0.0, st, form, Stick::Velocity);
+        let f = contact_force(&law, &on(sd, [30.0, 40.0], [0.0; 2]), st);
         assert_eq!(f, [0.0, 0.0]);
         // outside d0 and staying outside over the step: nothing
-        let f = contact_force(m, 0.06, n, [-3.0, -4.0], [0.0; 2], d0, 0.05, 0.0, st, form, Stick::Velocity);
+        let f = contact_force(&law, &on(0.06, [-3.0, -4.0], [0.0; 2]), st);
         assert_eq!(f, [0.0, 0.0]);
         // outside d0 but crossing it within the step (20 m/s covers 0.02 m
         // in 1 ms): caught, and landed at d0 like the rest
         let (v, a) = ([-12.0, -16.0], [0.0, -9.81]);
-        let f = contact_force(m, 0.06, n, v, a, d0, 0.05, 0.0, st, form, Stick::Velocity);
+        let f = contact_force(&law, &on(0.06, v, a), st);
         let vn_after = -20.0 + st.tau * (-9.81 * 0.8 + (f[0] * n[0] + f[1] * n[1]) / m);
         assert!((0.06 + vn_after * st.dt_contact - d0).abs() < 1e-15);
         // resting exactly at d0 under its weight: stays in contact, carries it
-        let f = contact_force(m, d0, n, [0.0; 2], a, d0, 0.05, 0.0, st, form, Stick::Velocity);
+        let f = contact_force(&law, &on(d0, [0.0; 2], a), st);
         assert!(((f[0] * n[0] + f[1] * n[1]) - m * 9.81 * 0.8).abs() < 1e-12);
         // the Coulomb cap scales with this normal force
-        let f = contact_force(m, sd, n, [10.0, -7.5], [0.0; 2], d0, 0.05, 0.5, st, form, Stick::Velocity);
+        let f = contact_force(&ContactLaw { friction: 0.5, ..law }, &on(sd, [10.0, -7.5], [0.0; 2]), st);
         let fnm = f[0] * n[0] + f[1] * n[1];
         let ftm = (f[0] * n[1] - f[1] * n[0]).abs();
         assert!(fnm > 0.0 && (ftm - 0.5 * fnm).abs() < 1e-9 * fnm);

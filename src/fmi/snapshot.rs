@@ -545,21 +545,21 @@ fn check_ghosts(what: &str, ghosts: &[[u32; 2]], n_real: usize, water: bool, sim
     Ok(())
 }
 
-/// A neighbour list of `n` query points into `real` real and `ghost` ghost
-/// points: entries in range (real ones first, ascending), the half-pair
-/// offsets those entries give, and real pairs no farther apart than the list's
-/// reach plus what both could have drifted since it was built.
-#[allow(clippy::too_many_arguments)]
-fn check_list(
-    what: &str,
-    l: &Neighbours,
-    n: usize,
-    real: usize,
-    ghost: usize,
-    pos: (&[f64], &[f64]),
-    target: (&[f64], &[f64]),
-    reach: f64,
-) -> Result<(), String> {
+/// The points a neighbour list points into: the real ones' positions (as
+/// many as there are real points) and the number of ghosts.
+#[derive(Clone, Copy)]
+struct ListTarget<'a> {
+    pos: (&'a [f64], &'a [f64]),
+    ghosts: usize,
+}
+
+/// A neighbour list of `n` query points at `pos` into `target`: entries in
+/// range (real ones first, ascending), the half-pair offsets those entries
+/// give, and real pairs no farther apart than the list's reach plus what both
+/// could have drifted since it was built.
+fn check_list(what: &str, l: &Neighbours, n: usize, pos: (&[f64], &[f64]), target: ListTarget, reach: f64) -> Result<(), String> {
+    let ListTarget { pos: target, ghosts: ghost } = target;
+    let real = target.0.len();
     if n == 0 {
         let empty = l.count.is_empty() && l.count_real.is_empty() && l.entries.is_empty() && l.upper.len() <= 1;
         return if empty { Ok(()) } else { Err(format!("{what}: entries for a phase with no particles")) };
@@ -639,10 +639,11 @@ fn check_neighbours(st: &SimState, sim: &Simulation) -> Result<(), String> {
         return Err("nbr: soil cells or ghosts in a scene without soil".into());
     }
     let both = w.is_some() && s.is_some();
-    check_list("nbr.ww", &nb.ww, nw, nw, gw, wpos, wpos, reach)?;
-    check_list("nbr.ss", &nb.ss, ns, ns, gs, spos, spos, reach)?;
-    check_list("nbr.ws", &nb.ws, if both { nw } else { 0 }, ns, gs, wpos, spos, reach)?;
-    check_list("nbr.sw", &nb.sw, if both { ns } else { 0 }, nw, gw, spos, wpos, reach)?;
+    let (to_water, to_soil) = (ListTarget { pos: wpos, ghosts: gw }, ListTarget { pos: spos, ghosts: gs });
+    check_list("nbr.ww", &nb.ww, nw, wpos, to_water, reach)?;
+    check_list("nbr.ss", &nb.ss, ns, spos, to_soil, reach)?;
+    check_list("nbr.ws", &nb.ws, if both { nw } else { 0 }, wpos, to_soil, reach)?;
+    check_list("nbr.sw", &nb.sw, if both { ns } else { 0 }, spos, to_water, reach)?;
     Ok(())
 }
 

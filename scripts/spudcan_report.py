@@ -25,6 +25,7 @@ import xml.etree.ElementTree as ET
 import meshio
 import numpy as np
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -163,7 +164,7 @@ def main():
                     ((iso_values[0], "ISO 19905-1") if len(iso_values) == 1 else (None, None))
                 if ref:
                     cost.append({"kind": kind, "scene": SCENES[kind].stem, "spacing_m": dd, "particles": n, "steps": steps,
-                                 "wall_s": wall, "quantity": q.replace(" [kPa]", ""), "sph_kpa": v / 1e3,
+                                 "wall_s": wall, "to_d_over_d": float(np.max(x)), "quantity": q.replace(" [kPa]", ""), "sph_kpa": v / 1e3,
                                  "reference_kpa": ref / 1e3, "reference": source, "relative_error": abs(v / ref - 1.0)})
         cost_plot(out, kind, [c for c in cost if c["kind"] == kind])
         # field pictures from the finest run that reaches the depth (a finest
@@ -213,10 +214,12 @@ def cost_plot(out, kind, rows):
         ax.loglog([p[0] for p in pts], [max(p[1], 1e-4) for p in pts], "o-", label=f"{q} (against {ref})")
         for w, e, dd in pts:
             ax.annotate(f"Δd {dd} m", (w, max(e, 1e-4)), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("wall time of the run [s] (2 threads)")
     ax.set_ylabel("|SPH / reference − 1|")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="best")
     ax.set_title(f"Spudcan in {kind}: error against wall time")
     fig.tight_layout()
     fig.savefig(out / f"{kind}_cost.png", dpi=110)
@@ -227,7 +230,7 @@ def write_cost(path, rows):
     """The cost table (one row per run and quantity) that fmu-build puts in each FMU's documentation."""
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     rows = [{**r, "commit": commit} for r in rows]
-    keys = ["commit", "kind", "scene", "spacing_m", "particles", "steps", "wall_s", "quantity", "sph_kpa", "reference_kpa",
+    keys = ["commit", "kind", "scene", "spacing_m", "particles", "steps", "wall_s", "to_d_over_d", "quantity", "sph_kpa", "reference_kpa",
             "reference", "relative_error"]
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)

@@ -221,6 +221,8 @@ pub struct CostRow {
     pub spacing_m: f64,
     pub particles: u64,
     pub wall_s: f64,
+    /// The depth the run reached (its wall time is that of the curve to there).
+    pub to_d_over_d: f64,
     pub quantity: String,
     pub sph_kpa: f64,
     pub reference_kpa: f64,
@@ -234,9 +236,10 @@ pub fn cost_rows(csv: &str, kind: &str) -> Result<Vec<CostRow>, String> {
     let mut lines = csv.lines().filter(|l| !l.trim().is_empty());
     let head: Vec<&str> = lines.next().ok_or("cost table: empty")?.split(',').collect();
     let col = |name: &str| head.iter().position(|h| *h == name).ok_or(format!("cost table: no `{name}` column"));
-    let [commit, k, dd, n, wall, q, sph, rf, src, err] =
-        ["commit", "kind", "spacing_m", "particles", "wall_s", "quantity", "sph_kpa", "reference_kpa", "reference", "relative_error"].map(col);
-    let (commit, k, dd, n, wall, q, sph, rf, src, err) = (commit?, k?, dd?, n?, wall?, q?, sph?, rf?, src?, err?);
+    let [commit, k, dd, n, wall, to, q, sph, rf, src, err] =
+        ["commit", "kind", "spacing_m", "particles", "wall_s", "to_d_over_d", "quantity", "sph_kpa", "reference_kpa", "reference", "relative_error"]
+            .map(col);
+    let (commit, k, dd, n, wall, to, q, sph, rf, src, err) = (commit?, k?, dd?, n?, wall?, to?, q?, sph?, rf?, src?, err?);
     let mut rows = Vec::new();
     for (line_no, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
@@ -252,6 +255,7 @@ pub fn cost_rows(csv: &str, kind: &str) -> Result<Vec<CostRow>, String> {
             spacing_m: num(dd)?,
             particles: num(n)? as u64,
             wall_s: num(wall)?,
+            to_d_over_d: num(to)?,
             quantity: f[q].to_string(),
             sph_kpa: num(sph)?,
             reference_kpa: num(rf)?,
@@ -279,17 +283,18 @@ fn cost_html(h: &mut String, cost: &[CostRow], default_spacing_m: f64) {
          parameter; 2 solver threads, a shared 2-core machine, so the wall times are upper bounds), measured at commit \
          {} by <code>scripts/spudcan_runs.py</code>. The error is |SPH / reference &minus; 1|; \
          <code>docs/spudcan.md</code> discusses each gap.</p>\n<table>\n<tr><th>spacing [m]</th><th>particles</th>\
-         <th>wall [s]</th><th>quantity</th><th>SPH [kPa]</th><th>reference [kPa]</th><th>error</th></tr>",
+         <th>wall [s] (to d/D)</th><th>quantity</th><th>SPH [kPa]</th><th>reference [kPa]</th><th>error</th></tr>",
         escape(&first.commit)
     );
     for r in cost {
         let mark = if (r.spacing_m - default_spacing_m).abs() < 1e-9 { " (this FMU's start value)" } else { "" };
         let _ = writeln!(
             h,
-            "<tr><td>{}{mark}</td><td>{}</td><td>{:.0}</td><td>{}</td><td>{:.0}</td><td>{:.0} ({})</td><td>{:.2}</td></tr>",
+            "<tr><td>{}{mark}</td><td>{}</td><td>{:.0} ({:.2})</td><td>{}</td><td>{:.0}</td><td>{:.0} ({})</td><td>{:.2}</td></tr>",
             r.spacing_m,
             r.particles,
             r.wall_s,
+            r.to_d_over_d,
             escape(&r.quantity),
             r.sph_kpa,
             r.reference_kpa,
@@ -407,10 +412,10 @@ mod tests {
         assert!(matches!(parts[3].as_bytes()[0], b'8' | b'9' | b'a' | b'b'), "RFC 4122 variant: {g}");
     }
 
-    const COST: &str = "commit,kind,scene,spacing_m,particles,steps,wall_s,quantity,sph_kpa,reference_kpa,reference,relative_error\n\
-        abc1234,sand,spudcan_sand,0.5,336,20901,7,resistance at d/D = 0.3,490,550,Wu et al. (2018),0.109\n\
-        abc1234,sand,spudcan_sand,0.25,1344,41637,52,resistance at d/D = 0.3,600,550,Wu et al. (2018),0.0909\n\
-        abc1234,clay,spudcan_clay,0.5,1500,61952,147,resistance at d/D = 0.8,261,184.7,ISO 19905-1,0.413\n";
+    const COST: &str = "commit,kind,scene,spacing_m,particles,steps,wall_s,to_d_over_d,quantity,sph_kpa,reference_kpa,reference,relative_error\n\
+        abc1234,sand,spudcan_sand,0.5,336,20901,7,0.67,resistance at d/D = 0.3,490,550,Wu et al. (2018),0.109\n\
+        abc1234,sand,spudcan_sand,0.25,1344,41637,52,0.67,resistance at d/D = 0.3,600,550,Wu et al. (2018),0.0909\n\
+        abc1234,clay,spudcan_clay,0.5,1500,61952,147,0.8,resistance at d/D = 0.8,261,184.7,ISO 19905-1,0.413\n";
 
     #[test]
     fn cost_rows_keep_one_kind_with_every_field() {
@@ -423,6 +428,7 @@ mod tests {
                 spacing_m: 0.25,
                 particles: 1344,
                 wall_s: 52.0,
+                to_d_over_d: 0.67,
                 quantity: "resistance at d/D = 0.3".into(),
                 sph_kpa: 600.0,
                 reference_kpa: 550.0,
@@ -447,7 +453,7 @@ mod tests {
     fn the_cost_section_marks_the_scenes_spacing() {
         let mut h = String::new();
         cost_html(&mut h, &cost_rows(COST, "sand").unwrap(), 0.25);
-        assert!(h.contains("<tr><td>0.25 (this FMU's start value)</td><td>1344</td><td>52</td>"), "{h}");
+        assert!(h.contains("<tr><td>0.25 (this FMU's start value)</td><td>1344</td><td>52 (0.67)</td>"), "{h}");
         assert!(h.contains("<tr><td>0.5</td><td>336</td>"), "{h}");
         assert!(h.contains("commit abc1234"), "{h}");
         let mut none = String::new();

@@ -187,6 +187,39 @@ impl Neighbours {
         });
     }
 
+    /// As [`each_upper`](Self::each_upper), over the real upper neighbours
+    /// only: `f(j, point, dx, dz, r²)` for each real pair once over all i.
+    #[inline(always)]
+    pub fn each_upper_real<P: HasPos>(&self, i: usize, real: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+        let s = i * self.stride;
+        let (nr, n) = (self.count_real[i] as usize, self.count[i] as usize);
+        let above = n - (self.upper[i + 1] - self.upper[i]) as usize;
+        for &e in &self.entries[s + above..s + nr] {
+            let j = e as usize;
+            let p = &real[j];
+            let (dx, dz) = (at[0] - p.x(), at[1] - p.z());
+            let r2 = dx * dx + dz * dz;
+            if r2 < r2max {
+                f(j, p, dx, dz, r2);
+            }
+        }
+    }
+
+    /// As [`each`](Self::each), over the ghost neighbours only: `f(j, point, dx, dz, r²)`.
+    #[inline(always)]
+    pub fn each_ghost<P: HasPos>(&self, i: usize, ghost: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+        let s = i * self.stride;
+        for &e in &self.entries[s + self.count_real[i] as usize..s + self.count[i] as usize] {
+            let j = (e & !GHOST) as usize;
+            let p = &ghost[j];
+            let (dx, dz) = (at[0] - p.x(), at[1] - p.z());
+            let r2 = dx * dx + dz * dz;
+            if r2 < r2max {
+                f(j, p, dx, dz, r2);
+            }
+        }
+    }
+
     /// The upper entries of i with their slots, as [`Neighbours::each_upper`],
     /// without the distance test: `f(slot, j, is_ghost, point)`.
     #[inline(always)]

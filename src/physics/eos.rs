@@ -40,6 +40,11 @@ impl Tait {
     /// Intrinsic density [kg/m³] at pressure p [Pa] (inverse of [`Tait::pressure`]).
     #[inline]
     pub fn density(&self, p: f64) -> f64 {
+        // exactly ρ̃0 at p = 0 (pow(1, y) = 1): the soil ghosts of drained and
+        // undrained scenes, refreshed twice a step, skip the powf
+        if p == 0.0 {
+            return self.rho0;
+        }
         self.rho0 * (1.0 + p / self.b).max(1e-12).powf(1.0 / 7.0)
     }
 
@@ -70,16 +75,31 @@ impl StillWater {
         crate::scene::hydrostatic_pressure(self.tait.rho0, self.tait.c0, self.gravity, (self.level_m - z).max(0.0))
     }
 
-    /// Intrinsic density at elevation z [kg/m³]: −dp/dz = ρ̃ g.
+    /// Intrinsic density at elevation z [kg/m³]: −dp/dz = ρ̃ g. Tait's
+    /// density at [`pressure`](Self::pressure) in closed form,
+    /// ρ̃0 (1 + 6 ρ̃0 g d / (7B))^{1/6} at depth d, one square and one cube
+    /// root instead of two powers (every drained or undrained soil particle
+    /// takes it once a step).
     #[inline]
     pub fn density(&self, z: f64) -> f64 {
-        self.tait.density(self.pressure(z))
+        let t = &self.tait;
+        let d = (self.level_m - z).max(0.0);
+        t.rho0 * (1.0 + 6.0 * t.rho0 * self.gravity * d / (7.0 * t.b)).sqrt().cbrt()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn still_water_density_is_taits_at_the_hydrostatic_pressure() {
+        let w = StillWater { tait: Tait::new(1000.0, 97.5), gravity: 9.81, level_m: 10.0 };
+        for z in [11.0, 10.0, 9.5, 5.0, 0.0, -40.0, -500.0] {
+            let (closed, composed) = (w.density(z), w.tait.density(w.pressure(z)));
+            assert!((closed - composed).abs() <= 4.0 * f64::EPSILON * composed, "z {z}: {closed} against {composed}");
+        }
+        assert_eq!(w.density(12.0), 1000.0);
+    }
     #[test]
     fn inverse_and_stiffness() {
         let t = Tait::new(1000.0, 97.5);

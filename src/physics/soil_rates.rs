@@ -20,7 +20,9 @@ use super::darcy_drag::pair_coefficient;
 use super::water_rates::coupling;
 use super::drucker_prager::DruckerPrager;
 use super::points::{corrected_own, corrected_pair, Ctx, PhasePoints, PointSet, SoilParams, SoilPoint, WaterPoint};
+use crate::half_pairs::{sweep_phase, Rows};
 use crate::neighbours::Neighbours;
+use std::ops::Range;
 use crate::tensor::Sym3;
 use rayon::prelude::*;
 
@@ -48,34 +50,24 @@ pub struct SoilForcesOut<'a> {
 }
 
 /// Momentum rate of every real soil particle and its total drag coefficient.
+/// Soil–soil pairs in a half-pair sweep ([`crate::half_pairs`]): each pair
+/// once, F_i = Σ_j (A_j (T_i + T_j) − η_i m_j Π/w̄ I)·∇W summed into `ax`,
+/// `az` and divided by η_i after; then the water, gravity and hoop terms per
+/// particle.
 pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
     let SoilForcesIn { ctx, sp, soil, ghost, shh, excess, ss, water } = *e;
     let (water, sw) = (water.map(|(w, _)| w), water.map(|(_, l)| l));
     let SoilForcesOut { ax, az, drag_total } = out;
     let k = ctx.kernel;
     let r2max = k.support_sq;
-    let h = k.h;
     let g = ctx.gravity;
     let axi = ctx.axisymmetric;
     let single = sp.drainage.single_phase();
+    soil_stress_sweep(ctx, sp, PhasePoints { real: soil, ghost }, ss, (&mut *ax, &mut *az));
     (ax, az, drag_total).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (ax_o, az_o, drag_o))| {
         let pi = &soil.pts[i];
         let eta_i = pi.w * pi.rho;
-        let (mut ax, mut az) = (0.0, 0.0);
-        let mut pair = |pj: &SoilPoint, dx: f64, dz: f64, r2: f64| {
-            let f = k.grad_factor(r2.sqrt());
-            let (gx, gz) = corrected_pair([pi.m11, pi.m12, pi.m22], [pj.m11, pj.m12, pj.m22], f * dx, f * dz);
-            let wbar = if axi { 0.5 * (pi.w + pj.w) } else { 1.0 };
-            let vdotx = (pi.vx - pj.vx) * dx + (pi.vz - pj.vz) * dz;
-            let p = pj.m * monaghan(sp.av_alpha, sp.av_beta, h, 0.5 * (pi.c + pj.c), 0.5 * (pi.rho + pj.rho), vdotx, r2) / wbar;
-            // volume form: A_j (T_i + T_j)/η_i with T = w σ' (odd across the axis)
-            let s = pj.area / eta_i;
-            let (txx, tzz, txz) = (s * (pi.txx + pj.txx) - p, s * (pi.tzz + pj.tzz) - p, s * (pi.txz + pj.txz));
-            ax += txx * gx + txz * gz;
-            az += txz * gx + tzz * gz;
-        };
-        ss.each(i, &soil.pts, &ghost.pts, [pi.x, pi.z], r2max, |_, _, pj, dx, dz, r2| pair(pj, dx, dz, r2));
-
+        let (mut ax, mut az) = (*ax_o / eta_i, *az_o / eta_i);
         let mut drag = 0.0;
         if let (Some((w_real, w_ghost)), Some(sw)) = (water, sw) {
             let mut coupling = |pa: &WaterPoint, dx: f64, dz: f64, r2: f64, real: bool| {
@@ -112,6 +104,52 @@ pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
     });
 }
 
+/// The soil–soil part of [`soil_forces`] before the division by η_i: the
+/// pair of (i, j) adds (A_j S − η_i m_j Π/w̄ I)·G to i and −(A_i S − η_j
+/// m_i Π/w̄ I)·G to j, with S = T_i + T_j and G the pair's corrected kernel
+/// gradient ∇_i W (both symmetric in the pair but for the sign of G); a
+/// ghost adds to i only. `acc` is overwritten.
+fn soil_stress_sweep(ctx: &Ctx, sp: &SoilParams, points: PhasePoints<SoilPoint>, ss: &Neighbours, acc: (&mut [f64], &mut [f64])) {
+    let PhasePoints { real: soil, ghost } = points;
+    let k = ctx.kernel;
+    let (r2max, h, axi) = (k.support_sq, k.h, ctx.axisymmetric);
+    let (fx_all, fz_all) = acc;
+    (&mut *fx_all, &mut *fz_all).into_par_iter().with_min_len(4096).for_each(|(x, z)| (*x, *z) = (0.0, 0.0));
+    let rows = Rows { starts: &soil.idx.start, nx: ctx.grid.nx };
+    type Acc<'a> = (&'a mut [f64], &'a mut [f64]);
+    let one = |range: Range<usize>, base: usize, acc: &mut Acc| {
+        let (fx_acc, fz_acc) = acc;
+        for i in range {
+            let pi = &soil.pts[i];
+            let eta_i = pi.w * pi.rho;
+            let (mut fx, mut fz) = (0.0, 0.0);
+            ss.each_upper(i, &soil.pts, &ghost.pts, [pi.x, pi.z], r2max, |_, j, is_ghost, pj, dx, dz, r2| {
+                let f = k.grad_factor(r2.sqrt());
+                let (gx, gz) = corrected_pair([pi.m11, pi.m12, pi.m22], [pj.m11, pj.m12, pj.m22], f * dx, f * dz);
+                let wbar = if axi { 0.5 * (pi.w + pj.w) } else { 1.0 };
+                let vdotx = (pi.vx - pj.vx) * dx + (pi.vz - pj.vz) * dz;
+                let av = monaghan(sp.av_alpha, sp.av_beta, h, 0.5 * (pi.c + pj.c), 0.5 * (pi.rho + pj.rho), vdotx, r2) / wbar;
+                // volume form with T = w σ' (odd across the axis)
+                let (sxx, szz, sxz) = (pi.txx + pj.txx, pi.tzz + pj.tzz, pi.txz + pj.txz);
+                let (sgx, sgz) = (sxx * gx + sxz * gz, sxz * gx + szz * gz);
+                let (pgx, pgz) = (av * gx, av * gz);
+                fx += pj.area * sgx - eta_i * pj.m * pgx;
+                fz += pj.area * sgz - eta_i * pj.m * pgz;
+                if !is_ghost {
+                    let eta_j = pj.w * pj.rho;
+                    fx_acc[j - base] -= pi.area * sgx - eta_j * pi.m * pgx;
+                    fz_acc[j - base] -= pi.area * sgz - eta_j * pi.m * pgz;
+                }
+            });
+            fx_acc[i - base] += fx;
+            fz_acc[i - base] += fz;
+        }
+    };
+    for parity in 0..2 {
+        sweep_phase(rows, parity, (&mut *fx_all, &mut *fz_all), &one);
+    }
+}
+
 /// Outputs of [`soil_strain_rates`], one entry per real soil particle.
 pub struct SoilRatesOut<'a> {
     pub dn: &'a mut [f64],
@@ -122,6 +160,8 @@ pub struct SoilRatesOut<'a> {
     pub lambda_dot: &'a mut [f64],
     /// Gradient correction of the current positions, for the next step.
     pub kgc: &'a mut [[f64; 3]],
+    /// Scratch: the half-pair sweep's per-particle sums.
+    pub sums: &'a mut Vec<StrainSums>,
 }
 
 /// Per-particle stress inputs at t_n: [xx, zz, xz, hh], E and c.
@@ -134,7 +174,59 @@ pub struct SoilStressIn<'a> {
     pub cohesion: &'a [f64],
 }
 
+/// [`StrainSums`] of the real soil pairs in a half-pair sweep: the pair
+/// (i, j) adds A_j (·) to i's sums and A_i (·) to j's, (v_j − v_i) ⊗ ∇_i W
+/// being the same for both (both factors change sign); the self pair adds
+/// only to the kernel sums.
+fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, sums: &mut Vec<StrainSums>) {
+    let k = ctx.kernel;
+    let r2max = k.support_sq;
+    sums.clear();
+    sums.resize(soil.pts.len(), [0.0; 9]);
+    let rows = Rows { starts: &soil.idx.start, nx: ctx.grid.nx };
+    let one = |range: Range<usize>, base: usize, acc: &mut &mut [StrainSums]| {
+        for i in range {
+            let pi = &soil.pts[i];
+            // the particle's own term (its list holds it; the upper entries do not)
+            let w0 = k.w(0.0);
+            let mut own = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, pi.area * w0 * pi.vx, pi.area * w0];
+            ss.each_upper_real(i, &soil.pts, [pi.x, pi.z], r2max, |j, pj, dx, dz, r2| {
+                let (wk, f) = k.w_and_grad(r2.sqrt());
+                let (gx, gz) = (f * dx, f * dz);
+                let (vx, vz) = (pj.vx - pi.vx, pj.vz - pi.vz);
+                let t = [vx * gx, vx * gz, vz * gx, vz * gz, -f * dx * dx, -f * dx * dz, -f * dz * dz];
+                for (o, x) in own.iter_mut().zip(t) {
+                    *o += pj.area * x;
+                }
+                own[7] += pj.area * wk * pj.vx;
+                own[8] += pj.area * wk;
+                let other = &mut acc[j - base];
+                for (o, x) in other.iter_mut().zip(t) {
+                    *o += pi.area * x;
+                }
+                other[7] += pi.area * wk * pi.vx;
+                other[8] += pi.area * wk;
+            });
+            for (o, x) in acc[i - base].iter_mut().zip(own) {
+                *o += x;
+            }
+        }
+    };
+    for parity in 0..2 {
+        sweep_phase(rows, parity, &mut sums[..], &one);
+    }
+}
+
+/// Per soil particle, the sums of [`soil_strain_rates`]' real pairs:
+/// U = Σ_j A_j (v_j − v_i) ⊗ ∇W (uncorrected: xx, xz, zx, zz), the moment
+/// matrix Σ_j −A_j f x ⊗ x (xx, xz, zz), Σ_j A_j W v_x,j and Σ_j A_j W.
+pub type StrainSums = [f64; 9];
+
 /// Porosity and stress rates from the velocities held in the points (t_{n+½}).
+/// The real pairs go in a half-pair sweep into `out.sums` (scratch): each of
+/// their terms is symmetric in the pair, and the velocity gradient's
+/// correction is applied after, L = U M_i (M symmetric). The ghosts, whose
+/// no-slip images need the corrected gradient, are added per particle.
 pub fn soil_strain_rates(
     ctx: &Ctx,
     sp: &SoilParams,
@@ -150,13 +242,17 @@ pub fn soil_strain_rates(
     let axi = ctx.axisymmetric;
     let dp: DruckerPrager = sp.dp;
     let own_hoop = sp.drainage == crate::scene::Drainage::Undrained;
-    (out.dn, out.dsxx, out.dszz, out.dsxz, out.dshh, out.lambda_dot, out.kgc).into_par_iter().enumerate().with_min_len(128).for_each(
+    let SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc, sums } = out;
+    strain_sweep(ctx, soil, ss, sums);
+    let sums = &sums[..];
+    (dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc).into_par_iter().enumerate().with_min_len(128).for_each(
         |(i, (dn_o, dxx_o, dzz_o, dxz_o, dhh_o, lam_o, kgc_o))| {
             let pi = &soil.pts[i];
-            let (mut lxx, mut lxz, mut lzx, mut lzz) = (0.0, 0.0, 0.0, 0.0);
-            let (mut vr_sum, mut w_sum) = (0.0, 0.0);
-            let mut l = [0.0; 3];
-            let mut pair = |pj: &SoilPoint, dx: f64, dz: f64, r2: f64| {
+            let [mut uxx, mut uxz, mut uzx, mut uzz, l0, l1, l2, mut vr_sum, mut w_sum] = sums[i];
+            let mut l = [l0, l1, l2];
+            // the no-slip images' normal-derivative terms, corrected
+            let (mut cxx, mut cxz, mut czx, mut czz) = (0.0, 0.0, 0.0, 0.0);
+            ss.each_ghost(i, &ghost.pts, [pi.x, pi.z], r2max, |_, pj, dx, dz, r2| {
                 let (wk, f) = k.w_and_grad(r2.sqrt());
                 let ml = -pj.area * f;
                 l[0] += ml * dx * dx;
@@ -164,7 +260,7 @@ pub fn soil_strain_rates(
                 l[2] += ml * dz * dz;
                 vr_sum += pj.area * wk * pj.vx;
                 w_sum += pj.area * wk;
-                let (gx, gz) = corrected_own([pi.m11, pi.m12, pi.m22], f * dx, f * dz);
+                let (gx, gz) = (f * dx, f * dz);
                 let mi = (pj.mirror != u32::MAX).then(|| &mirrors[pj.mirror as usize]).filter(|m| m.v != m.q);
                 if let Some(m) = mi {
                     // A no-slip image reverses the tangential velocity: right for the
@@ -177,23 +273,33 @@ pub fn soil_strain_rates(
                     // L = Σ A [(Q v − v_i) ⊗ g + (V v − Q v) ⊗ (n n·g)], n nᵀ = (I − Q)/2.
                     let src = &soil.pts[pj.src as usize];
                     let (fx, fz) = m.q.apply(src.vx, src.vz);
-                    let q = &m.q.0;
-                    let (nx, nz) = (0.5 * ((1.0 - q[0]) * gx - q[1] * gz), 0.5 * (-q[2] * gx + (1.0 - q[3]) * gz));
                     let (ax_, az_) = (fx - pi.vx, fz - pi.vz);
+                    uxx += pj.area * ax_ * gx;
+                    uxz += pj.area * ax_ * gz;
+                    uzx += pj.area * az_ * gx;
+                    uzz += pj.area * az_ * gz;
+                    let (gcx, gcz) = corrected_own([pi.m11, pi.m12, pi.m22], gx, gz);
+                    let q = &m.q.0;
+                    let (nx, nz) = (0.5 * ((1.0 - q[0]) * gcx - q[1] * gcz), 0.5 * (-q[2] * gcx + (1.0 - q[3]) * gcz));
                     let (bx, bz) = (pj.vx - fx, pj.vz - fz);
-                    lxx += pj.area * (ax_ * gx + bx * nx);
-                    lxz += pj.area * (ax_ * gz + bx * nz);
-                    lzx += pj.area * (az_ * gx + bz * nx);
-                    lzz += pj.area * (az_ * gz + bz * nz);
+                    cxx += pj.area * bx * nx;
+                    cxz += pj.area * bx * nz;
+                    czx += pj.area * bz * nx;
+                    czz += pj.area * bz * nz;
                 } else {
                     let (vjx, vjz) = (pj.vx - pi.vx, pj.vz - pi.vz);
-                    lxx += pj.area * vjx * gx;
-                    lxz += pj.area * vjx * gz;
-                    lzx += pj.area * vjz * gx;
-                    lzz += pj.area * vjz * gz;
+                    uxx += pj.area * vjx * gx;
+                    uxz += pj.area * vjx * gz;
+                    uzx += pj.area * vjz * gx;
+                    uzz += pj.area * vjz * gz;
                 }
-            };
-            ss.each(i, &soil.pts, &ghost.pts, [pi.x, pi.z], r2max, |_, _, pj, dx, dz, r2| pair(pj, dx, dz, r2));
+            });
+            // L = U M + the corrected terms (rows: velocity component, columns: gradient)
+            let (m11, m12, m22) = (pi.m11, pi.m12, pi.m22);
+            let lxx = uxx * m11 + uxz * m12 + cxx;
+            let lxz = uxx * m12 + uxz * m22 + cxz;
+            let lzx = uzx * m11 + uzz * m12 + czx;
+            let lzz = uzx * m12 + uzz * m22 + czz;
             // Hoop strain rate v_r/r from the kernel-averaged v_r (its limit ∂v_r/∂r
             // on the axis): with the particle's own v_r, an odd-even radial mode that
             // the kernel gradient cannot see still drives the hoop stress, and grows.

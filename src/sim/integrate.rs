@@ -177,7 +177,7 @@ impl Simulation {
             sp,
             PhasePoints { real: pts, ghost },
             SoilStressIn { sxx, szz, sxz, shh, youngs, cohesion },
-            SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc },
+            SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc, sums: &mut self.work.strain_sums },
             &self.nbr.ss,
             &self.cfg.walls.mirrors,
         );

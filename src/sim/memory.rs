@@ -25,7 +25,8 @@ impl Simulation {
             + (wk.rho_grad.capacity() + wk.soil_motion.0.capacity() + wk.soil_motion.1.capacity() + wk.water_motion.capacity()) * 16
             + wk.rho_rate.capacity() * 16
             + wk.corr.capacity() * 24
-            + wk.pair_cache.slots.capacity() * 8;
+            + wk.pair_cache.slots.capacity() * 8
+            + wk.strain_sums.capacity() * size_of::<crate::physics::soil_rates::StrainSums>();
         let nb = &self.nbr;
         let lists = nb.ww.bytes() + nb.ss.bytes() + nb.ws.bytes() + nb.sw.bytes();
         let state = self.water.as_ref().map_or(0, |w| Water::bytes(&w.state)) + self.soil.as_ref().map_or(0, |s| Soil::bytes(&s.state));

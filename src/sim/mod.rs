@@ -47,6 +47,7 @@ use crate::particles::{Soil, Water};
 use crate::physics::darcy_drag::DragRefine;
 use crate::physics::points::{PointSet, SoilParams, SoilPoint, WaterParams, WaterPoint};
 use crate::physics::water_rates::PairCache;
+use crate::physics::soil_rates::StrainSums;
 use crate::scene::Scene;
 use crate::structures::contact::ContactStep;
 use crate::structures::{Body, Motion};
@@ -97,6 +98,8 @@ struct Work {
     pair_cache: PairCache,
     /// Interpolation sums of the water's wall particles.
     wall_sums: Vec<[f64; 3]>,
+    /// The soil's strain-rate sweep sums.
+    strain_sums: Vec<StrainSums>,
 }
 
 /// A scene being run: the phases it declares, its bodies, and the step loop.

@@ -287,7 +287,7 @@ fn sand_resistance_rises_with_depth() {
 /// the plane-strain match of Mohr–Coulomb φ, inside the Mohr–Coulomb surface at
 /// every Lode angle, so q(φ) is an upper estimate for it.
 #[test]
-#[ignore = "misses target: 0.518 MPa at d/D 0.25–0.30 (Δd 0.25 m; 0.454 at 0.5 m) against the band's lower edge 0.523 MPa (−1 %)"]
+#[ignore = "misses target: 0.511 MPa at d/D 0.25–0.30 (Δd 0.25 m; 0.454 at 0.5 m) against the band's lower edge 0.523 MPa (−2 %)"]
 fn sand_resistance_within_iso_band() {
     let run = sand_fine_run();
     let scene = sand();
@@ -386,7 +386,7 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 
 /// Under the curve's force at d/D 0.3 for 30 s.
 #[test]
-#[ignore = "misses target: still creeping 1.24e-2 m/s (tol 5e-3) over the last 5 s of 30, at d = 4.13 m against the curve's 3.75 m (within 0.05 D)"]
+#[ignore = "misses target: still creeping 1.76e-2 m/s (tol 5e-3) over the last 5 s of 30, at d = 4.16 m against the curve's 3.75 m (within 0.05 D)"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();
     let d = diameter(&scene);

@@ -222,6 +222,68 @@ fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, sums: &m
 /// matrix Σ_j −A_j f x ⊗ x (xx, xz, zz), Σ_j A_j W v_x,j and Σ_j A_j W.
 pub type StrainSums = [f64; 9];
 
+/// Adds the ghost neighbours of soil particle i to its [`StrainSums`] and
+/// returns the no-slip images' normal-derivative terms of L, already
+/// corrected (xx, xz, zx, zz).
+#[inline(always)]
+fn add_ghost_terms(
+    ctx: &Ctx,
+    soil: &PointSet<SoilPoint>,
+    ghost: &PointSet<SoilPoint>,
+    ss: &Neighbours,
+    mirrors: &[super::walls::Mirror],
+    i: usize,
+    sum: &mut StrainSums,
+) -> [f64; 4] {
+    let k = ctx.kernel;
+    let r2max = k.support_sq;
+    let pi = &soil.pts[i];
+    let (mut cxx, mut cxz, mut czx, mut czz) = (0.0, 0.0, 0.0, 0.0);
+    ss.each_ghost(i, &ghost.pts, [pi.x, pi.z], r2max, |_, pj, dx, dz, r2| {
+        let (wk, f) = k.w_and_grad(r2.sqrt());
+        let ml = -pj.area * f;
+        sum[4] += ml * dx * dx;
+        sum[5] += ml * dx * dz;
+        sum[6] += ml * dz * dz;
+        sum[7] += pj.area * wk * pj.vx;
+        sum[8] += pj.area * wk;
+        let (gx, gz) = (f * dx, f * dz);
+        let mi = (pj.mirror != u32::MAX).then(|| &mirrors[pj.mirror as usize]).filter(|m| m.v != m.q);
+        if let Some(m) = mi {
+            // A no-slip image reverses the tangential velocity: right for the
+            // shear ∂v_t/∂n across the wall, wrong for ∂v_t/∂t along it, where
+            // the wall row would see a lateral extension cancelled by its
+            // images and squeeze up (the bottom row under the sand spudcan at
+            // d/D 0.67, Δd 0.25 m: 8–10 MPa and porosity 0.28 against 1.3 MPa
+            // and 0.46 one row up). So the tangential derivatives take the
+            // free-slip image Q v, the normal ones the no-slip image:
+            // L = Σ A [(Q v − v_i) ⊗ g + (V v − Q v) ⊗ (n n·g)], n nᵀ = (I − Q)/2.
+            let src = &soil.pts[pj.src as usize];
+            let (fx, fz) = m.q.apply(src.vx, src.vz);
+            let (ax_, az_) = (fx - pi.vx, fz - pi.vz);
+            sum[0] += pj.area * ax_ * gx;
+            sum[1] += pj.area * ax_ * gz;
+            sum[2] += pj.area * az_ * gx;
+            sum[3] += pj.area * az_ * gz;
+            let (gcx, gcz) = corrected_own([pi.m11, pi.m12, pi.m22], gx, gz);
+            let q = &m.q.0;
+            let (nx, nz) = (0.5 * ((1.0 - q[0]) * gcx - q[1] * gcz), 0.5 * (-q[2] * gcx + (1.0 - q[3]) * gcz));
+            let (bx, bz) = (pj.vx - fx, pj.vz - fz);
+            cxx += pj.area * bx * nx;
+            cxz += pj.area * bx * nz;
+            czx += pj.area * bz * nx;
+            czz += pj.area * bz * nz;
+        } else {
+            let (vjx, vjz) = (pj.vx - pi.vx, pj.vz - pi.vz);
+            sum[0] += pj.area * vjx * gx;
+            sum[1] += pj.area * vjx * gz;
+            sum[2] += pj.area * vjz * gx;
+            sum[3] += pj.area * vjz * gz;
+        }
+    });
+    [cxx, cxz, czx, czz]
+}
+
 /// Porosity and stress rates from the velocities held in the points (t_{n+½}).
 /// The real pairs go in a half-pair sweep into `out.sums` (scratch): each of
 /// their terms is symmetric in the pair, and the velocity gradient's
@@ -237,8 +299,6 @@ pub fn soil_strain_rates(
     mirrors: &[super::walls::Mirror],
 ) {
     let PhasePoints { real: soil, ghost } = points;
-    let k = ctx.kernel;
-    let r2max = k.support_sq;
     let axi = ctx.axisymmetric;
     let dp: DruckerPrager = sp.dp;
     let own_hoop = sp.drainage == crate::scene::Drainage::Undrained;
@@ -248,52 +308,10 @@ pub fn soil_strain_rates(
     (dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc).into_par_iter().enumerate().with_min_len(128).for_each(
         |(i, (dn_o, dxx_o, dzz_o, dxz_o, dhh_o, lam_o, kgc_o))| {
             let pi = &soil.pts[i];
-            let [mut uxx, mut uxz, mut uzx, mut uzz, l0, l1, l2, mut vr_sum, mut w_sum] = sums[i];
-            let mut l = [l0, l1, l2];
-            // the no-slip images' normal-derivative terms, corrected
-            let (mut cxx, mut cxz, mut czx, mut czz) = (0.0, 0.0, 0.0, 0.0);
-            ss.each_ghost(i, &ghost.pts, [pi.x, pi.z], r2max, |_, pj, dx, dz, r2| {
-                let (wk, f) = k.w_and_grad(r2.sqrt());
-                let ml = -pj.area * f;
-                l[0] += ml * dx * dx;
-                l[1] += ml * dx * dz;
-                l[2] += ml * dz * dz;
-                vr_sum += pj.area * wk * pj.vx;
-                w_sum += pj.area * wk;
-                let (gx, gz) = (f * dx, f * dz);
-                let mi = (pj.mirror != u32::MAX).then(|| &mirrors[pj.mirror as usize]).filter(|m| m.v != m.q);
-                if let Some(m) = mi {
-                    // A no-slip image reverses the tangential velocity: right for the
-                    // shear ∂v_t/∂n across the wall, wrong for ∂v_t/∂t along it, where
-                    // the wall row would see a lateral extension cancelled by its
-                    // images and squeeze up (the bottom row under the sand spudcan at
-                    // d/D 0.67, Δd 0.25 m: 8–10 MPa and porosity 0.28 against 1.3 MPa
-                    // and 0.46 one row up). So the tangential derivatives take the
-                    // free-slip image Q v, the normal ones the no-slip image:
-                    // L = Σ A [(Q v − v_i) ⊗ g + (V v − Q v) ⊗ (n n·g)], n nᵀ = (I − Q)/2.
-                    let src = &soil.pts[pj.src as usize];
-                    let (fx, fz) = m.q.apply(src.vx, src.vz);
-                    let (ax_, az_) = (fx - pi.vx, fz - pi.vz);
-                    uxx += pj.area * ax_ * gx;
-                    uxz += pj.area * ax_ * gz;
-                    uzx += pj.area * az_ * gx;
-                    uzz += pj.area * az_ * gz;
-                    let (gcx, gcz) = corrected_own([pi.m11, pi.m12, pi.m22], gx, gz);
-                    let q = &m.q.0;
-                    let (nx, nz) = (0.5 * ((1.0 - q[0]) * gcx - q[1] * gcz), 0.5 * (-q[2] * gcx + (1.0 - q[3]) * gcz));
-                    let (bx, bz) = (pj.vx - fx, pj.vz - fz);
-                    cxx += pj.area * bx * nx;
-                    cxz += pj.area * bx * nz;
-                    czx += pj.area * bz * nx;
-                    czz += pj.area * bz * nz;
-                } else {
-                    let (vjx, vjz) = (pj.vx - pi.vx, pj.vz - pi.vz);
-                    uxx += pj.area * vjx * gx;
-                    uxz += pj.area * vjx * gz;
-                    uzx += pj.area * vjz * gx;
-                    uzz += pj.area * vjz * gz;
-                }
-            });
+            let mut sum = sums[i];
+            let [cxx, cxz, czx, czz] = add_ghost_terms(ctx, soil, ghost, ss, mirrors, i, &mut sum);
+            let [uxx, uxz, uzx, uzz, l0, l1, l2, vr_sum, w_sum] = sum;
+            let l = [l0, l1, l2];
             // L = U M + the corrected terms (rows: velocity component, columns: gradient)
             let (m11, m12, m22) = (pi.m11, pi.m12, pi.m22);
             let lxx = uxx * m11 + uxz * m12 + cxx;

@@ -280,7 +280,7 @@ fn cost_html(h: &mut String, cost: &[CostRow], default_spacing_m: f64) {
     let _ = writeln!(
         h,
         "<p>The scene's penetration curve run with <code>mudline run</code> at each spacing (the <code>spacing</code> \
-         parameter; 2 solver threads, a shared 2-core machine, so the wall times are upper bounds), measured at commit \
+         parameter; 2 solver threads on a 2-core machine), measured at commit \
          {} by <code>scripts/spudcan_runs.py</code>. The error is |SPH / reference &minus; 1|; \
          <code>docs/spudcan.md</code> discusses each gap.</p>\n<table>\n<tr><th>spacing [m]</th><th>particles</th>\
          <th>wall [s] (to d/D)</th><th>quantity</th><th>SPH [kPa]</th><th>reference [kPa]</th><th>error</th></tr>",

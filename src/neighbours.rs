@@ -15,6 +15,24 @@ use rayon::prelude::*;
 /// Entry flag: the neighbour is a ghost (index into the ghost set).
 pub const GHOST: u32 = 1 << 31;
 
+/// Calls `f(j, point, dx, dz, r²)` for the entries of one kind (all real or
+/// all ghost: the flag is masked off) whose point `pts[j]` is within the
+/// support of `at` = (x, z) (r² < r2max); dx = x − x_j.
+#[inline(always)]
+fn within<P: HasPos>(entries: &[u32], pts: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+    let [x, z] = at;
+    for &e in entries {
+        let j = (e & !GHOST) as usize;
+        let p = &pts[j];
+        let dx = x - p.x();
+        let dz = z - p.z();
+        let r2 = dx * dx + dz * dz;
+        if r2 < r2max {
+            f(j, p, dx, dz, r2);
+        }
+    }
+}
+
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Neighbours {
     pub stride: usize,
@@ -154,19 +172,9 @@ impl Neighbours {
 
     /// As [`each`](Self::each), over the real neighbours only.
     #[inline(always)]
-    pub fn each_real<P: HasPos>(&self, i: usize, real: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
-        let [x, z] = at;
+    pub fn each_real<P: HasPos>(&self, i: usize, real: &[P], at: [f64; 2], r2max: f64, f: impl FnMut(usize, &P, f64, f64, f64)) {
         let s = i * self.stride;
-        for &e in &self.entries[s..s + self.count_real[i] as usize] {
-            let j = e as usize;
-            let p = &real[j];
-            let dx = x - p.x();
-            let dz = z - p.z();
-            let r2 = dx * dx + dz * dz;
-            if r2 < r2max {
-                f(j, p, dx, dz, r2);
-            }
-        }
+        within(&self.entries[s..s + self.count_real[i] as usize], real, at, r2max, f);
     }
 
     /// For half-pair sweeps ([`crate::half_pairs`]): calls `f(slot, j,
@@ -190,34 +198,18 @@ impl Neighbours {
     /// As [`each_upper`](Self::each_upper), over the real upper neighbours
     /// only: `f(j, point, dx, dz, r²)` for each real pair once over all i.
     #[inline(always)]
-    pub fn each_upper_real<P: HasPos>(&self, i: usize, real: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+    pub fn each_upper_real<P: HasPos>(&self, i: usize, real: &[P], at: [f64; 2], r2max: f64, f: impl FnMut(usize, &P, f64, f64, f64)) {
         let s = i * self.stride;
         let (nr, n) = (self.count_real[i] as usize, self.count[i] as usize);
         let above = n - (self.upper[i + 1] - self.upper[i]) as usize;
-        for &e in &self.entries[s + above..s + nr] {
-            let j = e as usize;
-            let p = &real[j];
-            let (dx, dz) = (at[0] - p.x(), at[1] - p.z());
-            let r2 = dx * dx + dz * dz;
-            if r2 < r2max {
-                f(j, p, dx, dz, r2);
-            }
-        }
+        within(&self.entries[s + above..s + nr], real, at, r2max, f);
     }
 
     /// As [`each`](Self::each), over the ghost neighbours only: `f(j, point, dx, dz, r²)`.
     #[inline(always)]
-    pub fn each_ghost<P: HasPos>(&self, i: usize, ghost: &[P], at: [f64; 2], r2max: f64, mut f: impl FnMut(usize, &P, f64, f64, f64)) {
+    pub fn each_ghost<P: HasPos>(&self, i: usize, ghost: &[P], at: [f64; 2], r2max: f64, f: impl FnMut(usize, &P, f64, f64, f64)) {
         let s = i * self.stride;
-        for &e in &self.entries[s + self.count_real[i] as usize..s + self.count[i] as usize] {
-            let j = (e & !GHOST) as usize;
-            let p = &ghost[j];
-            let (dx, dz) = (at[0] - p.x(), at[1] - p.z());
-            let r2 = dx * dx + dz * dz;
-            if r2 < r2max {
-                f(j, p, dx, dz, r2);
-            }
-        }
+        within(&self.entries[s + self.count_real[i] as usize..s + self.count[i] as usize], ghost, at, r2max, f);
     }
 
     /// The upper entries of i with their slots, as [`Neighbours::each_upper`],

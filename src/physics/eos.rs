@@ -41,7 +41,7 @@ impl Tait {
     #[inline]
     pub fn density(&self, p: f64) -> f64 {
         // exactly ρ̃0 at p = 0 (pow(1, y) = 1): the soil ghosts of drained and
-        // undrained scenes, refreshed twice a step, skip the powf
+        // undrained scenes, refreshed every step, skip the powf
         if p == 0.0 {
             return self.rho0;
         }

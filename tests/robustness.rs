@@ -70,6 +70,13 @@ fn zero_drag_substeps_names_the_key_and_the_range() {
 }
 
 #[test]
+fn local_damping_of_one_names_the_key_and_the_range() {
+    let e = scene_error(&edit(&hydrostatic_text(), "porosity = 0.4 ", "porosity = 0.4\nlocal_damping = 1.0 "));
+    assert_eq!(e.key, "soil.local_damping", "{e}");
+    assert!(e.message.contains("[0, 1)"), "{e}");
+}
+
+#[test]
 fn missing_or_empty_regions_name_the_key() {
     let text = hydrostatic_text();
     // no [[soil.regions]] table at all: a parse error naming the field and the line of [soil]

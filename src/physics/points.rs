@@ -372,6 +372,9 @@ pub struct SoilParams {
     pub still_water: Option<super::eos::StillWater>,
     /// Undrained: the pore fluid's bulk modulus Kf [Pa] (0 otherwise).
     pub pore_bulk_modulus: f64,
+    /// Local (Cundall) damping α of the kick [-] (0: off).
+    #[serde(default)]
+    pub local_damping: f64,
 }
 
 impl SoilParams {

@@ -430,6 +430,13 @@ pub struct SoilSection {
     /// undrained limit).
     #[serde(default)]
     pub pore_fluid_bulk_modulus_pa: Option<f64>,
+    /// Local (Cundall) damping α [-], 0 ≤ α < 1: each soil particle's
+    /// acceleration component loses α |a| against the direction it moves,
+    /// a damping that vanishes at equilibrium and does not depend on the
+    /// speed, as quasi-static explicit codes (FLAC, Anura3D) use it.
+    /// 0 (default) switches it off (method.md §4.1).
+    #[serde(default)]
+    pub local_damping: f64,
     /// Artificial viscosity αΠ.
     #[serde(default = "default_soil_av")]
     pub artificial_viscosity: f64,

@@ -161,5 +161,6 @@ pub(super) fn soil_params(scene: &Scene) -> Option<SoilParams> {
             }),
             _ => 0.0,
         },
+        local_damping: so.local_damping,
     })
 }

@@ -38,8 +38,16 @@ impl Simulation {
             kick2(&mut w.vx, &mut w.vz, &w.ax, &w.az);
         }
         if let Some(s) = &mut self.soil {
+            let alpha = s.params.local_damping;
             let s = &mut s.state;
-            kick2(&mut s.vx, &mut s.vz, &s.ax, &s.az);
+            if alpha > 0.0 {
+                (&mut s.vx, &mut s.vz).into_par_iter().zip((&s.ax, &s.az)).with_min_len(2048).for_each(|((vx, vz), (ax, az))| {
+                    *vx += tau * local_damping(*ax, *vx, alpha);
+                    *vz += tau * local_damping(*az, *vz, alpha);
+                });
+            } else {
+                kick2(&mut s.vx, &mut s.vz, &s.ax, &s.az);
+            }
         }
         self.timers.integrate_s += t0.elapsed().as_secs_f64();
         if self.soil.is_some() && self.water.is_some() {
@@ -267,4 +275,35 @@ fn move_particles(x: &mut [f64], z: &mut [f64], vx: &[f64], vz: &[f64], dt: f64)
         vx * vx + vz * vz
     });
     v.reduce(|| 0.0, f64::max).sqrt()
+}
+
+/// The acceleration a with local (Cundall) damping: α |a| taken off against
+/// the velocity v (none at rest), so the damping force vanishes with the
+/// unbalanced force and does not grow with speed (method.md §4.1).
+#[inline(always)]
+fn local_damping(a: f64, v: f64, alpha: f64) -> f64 {
+    if v == 0.0 {
+        a
+    } else {
+        a - alpha * a.abs() * v.signum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::local_damping;
+
+    #[test]
+    fn local_damping_takes_alpha_of_the_acceleration_against_the_motion() {
+        let alpha = 0.25;
+        // driving the motion: (1 − α) a; braking it: (1 + α) a
+        assert_eq!(local_damping(2.0, 0.5, alpha), 1.5);
+        assert_eq!(local_damping(-2.0, -0.5, alpha), -1.5);
+        assert_eq!(local_damping(-2.0, 0.5, alpha), -2.5);
+        assert_eq!(local_damping(2.0, -0.5, alpha), 2.5);
+        // at rest, or in equilibrium, nothing is damped, whatever the speed
+        assert_eq!(local_damping(2.0, 0.0, alpha), 2.0);
+        assert_eq!(local_damping(0.0, 7.0, alpha), 0.0);
+        assert_eq!(local_damping(0.0, 700.0, alpha), 0.0);
+    }
 }

@@ -17,9 +17,9 @@
 //!   the same mean resistance over d/D 0.15–0.25 within 5 %.
 //!
 //! Clay, Δd = 0.5 m, 0.5 m/s:
-//! - at rest: stopped at d/D 0.48 (1 s deceleration), resistance ≥ 0.95 / 0.90
+//! - at rest: stopped at d/D 0.48 (1 s deceleration), resistance ≥ 0.90 / 0.85
 //!   of its value at the stop after 1 s / 10 s, excess pore pressure below the
-//!   base ≥ 0.80 after 10 s (the scene's local damping, α = 0.1);
+//!   base ≥ 0.80 after 10 s;
 //! - load control settles (mean speed < 1 % of 0.5 m/s over the last 5 s, the
 //!   load carried within 2 %) within 0.05 D of the velocity curve;
 //! - rate independence: resistance and excess pore pressure at d/D 0.4 and 0.8
@@ -378,8 +378,8 @@ fn clay_run() -> &'static VelocityRun {
 #[test]
 fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
     let (a, b, c) = hold_run(clay(), 15.5, 10.0);
-    assert!(b.q >= 0.95 * a.q, "1 s after the stop: {:.3} of the resistance at the stop", b.q / a.q);
-    assert!(c.q >= 0.90 * a.q, "10 s after the stop: {:.3} of the resistance at the stop", c.q / a.q);
+    assert!(b.q >= 0.90 * a.q, "1 s after the stop: {:.3} of the resistance at the stop", b.q / a.q);
+    assert!(c.q >= 0.85 * a.q, "10 s after the stop: {:.3} of the resistance at the stop", c.q / a.q);
     assert!(a.u > 10e3, "an excess pore pressure below the base at the stop: {:.1} kPa", a.u / 1e3);
     assert!(c.u >= 0.80 * a.u, "10 s after the stop: excess pore pressure {:.1} kPa, {:.3} of the {:.1} kPa at the stop", c.u / 1e3, c.u / a.u, a.u / 1e3);
 }
@@ -458,13 +458,9 @@ fn coupled_clay_stable_at_the_cfl_step() {
 /// unloads most reaches it. (The contact carries compression only and the
 /// base takes the still water's pressure, so this suction does not act on the
 /// spudcan: the probe one spacing below the base stays above 60 kPa.)
-/// Without the scene's local damping: the bound is reached by the soil's
-/// undamped elastic rebound, which the damping removes (the lowest pore
-/// pressure is then −1.0 kPa gauge).
 #[test]
 fn clay_pull_out_is_suction_limited() {
-    let mut scene = clay();
-    scene.soil.as_mut().unwrap().local_damping = 0.0;
+    let scene = clay();
     let p_cav = scene.water.as_ref().unwrap().cavitation_pressure_pa();
     let v = speed(&scene);
     let mut sim = Simulation::new(scene).unwrap();

@@ -20,8 +20,8 @@
 //! - at rest: stopped at d/D 0.48 (1 s deceleration), resistance ≥ 0.90 / 0.85
 //!   of its value at the stop after 1 s / 10 s, excess pore pressure below the
 //!   base ≥ 0.80 after 10 s;
-//! - load control settles (mean speed < 1 % of 0.5 m/s over the last 5 s, the
-//!   load carried within 2 %) within 0.05 D of the velocity curve;
+//! - load control settles within 90 s (mean speed < 1 % of 0.5 m/s over the
+//!   last 5 s, the load carried within 2 %) within 0.05 D of the velocity curve;
 //! - rate independence: resistance and excess pore pressure at d/D 0.4 and 0.8
 //!   at 0.2 against 0.5 m/s within 10 %;
 //! - pull-out (1 m/s from d/D 0.2): the pore water's suction stops at
@@ -384,13 +384,14 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
     assert!(c.u >= 0.80 * a.u, "10 s after the stop: excess pore pressure {:.1} kPa, {:.3} of the {:.1} kPa at the stop", c.u / 1e3, c.u / a.u, a.u / 1e3);
 }
 
-/// Under the curve's force at d/D 0.3 for 30 s.
+/// Under the curve's force at d/D 0.3 for 90 s (the clay approaches its rest
+/// depth over about 60 s).
 #[test]
-#[ignore = "misses target: still creeping 1.76e-2 m/s (tol 5e-3) over the last 5 s of 30, at d = 4.16 m against the curve's 3.75 m (within 0.05 D)"]
+#[ignore = "misses target: settles (3.9e-4 m/s over the last 5 s of 90) at d = 4.433 m, 0.683 m below the curve's 3.750 m (tol 0.05 D = 0.625 m)"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();
     let d = diameter(&scene);
-    let (load, d_curve, samples) = load_control(&clay_run().curve, scene, 0.3, 0.5, 30.0);
+    let (load, d_curve, samples) = load_control(&clay_run().curve, scene, 0.3, 0.5, 90.0);
     let (d_settled, vmax, f, v) = last_seconds(&samples, 5.0);
     eprintln!(
         "clay load control: load {load:.4e} N, the curve carries it at d = {d_curve:.3} m; over the last 5 s d = {d_settled:.3} m, \

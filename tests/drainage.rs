@@ -4,7 +4,8 @@
 //!   wall and base, c large so it stays elastic) loaded by a smooth plate to
 //!   20 kPa. The excess pore pressure follows the mean total stress with
 //!   Skempton's B = 1/(1 + n K'/Kf): Δu = B Δσm, Δσm = Δp' + Δu, within 2 %,
-//!   for the undrained model and for the coupled model at k → 0 (1e-9 m/s).
+//!   for the undrained model and for the coupled model at k → 0 (1e-9 m/s),
+//!   whose plate is sealed against its pore water.
 //! - Drained soil under still water at rest holds its buoyant geostatic
 //!   stress.
 //! - The scene keys' errors name the key.
@@ -104,12 +105,19 @@ fn undrained_element_pore_pressure_is_b_times_the_mean_stress() {
     assert!((b / B - 1.0).abs() < 0.02, "Δu/Δσm = {b:.4}, B = {B:.4}");
 }
 
+/// The coupled element's plate is sealed (it also pushes the pore water), as an
+/// undrained test's boundaries are. With the plate on the skeleton alone the
+/// pore water's surface under it is free, a drained top, and the column drains
+/// far faster than k allows: Δu/Δσm 0.907 at 0.3 s, and with the load ramped
+/// over 1 s 0.878 / 0.793 / 0.680 at 1 / 2 / 5 s (δ-SPH carries part of it:
+/// without it 0.915 / 0.919 / 0.855). Sealed, it is 0.863 at 0.3 s and drifts to
+/// 0.846 at 3 s.
 #[test]
-#[ignore = "misses target: coupled model at k = 1e-9 m/s, Δu/Δσm = 0.907 at 0.3 s against B = 0.857 (+5.8 %, tol 2 %)"]
 fn coupled_element_at_small_k_pore_pressure_is_b_times_the_mean_stress() {
     let text = OEDOMETER
         .replace("regions = []", "[[water.regions]]\nx_m = [0.0, 1.0]\nz_m = [0.0, 1.0]")
-        .replace("drainage = \"undrained\"", "drainage = \"coupled\"");
+        .replace("drainage = \"undrained\"", "drainage = \"coupled\"")
+        .replace("contacts_water = false", "contacts_water = true");
     let scene = Scene::from_toml(&text).unwrap();
     assert_eq!(scene.soil.as_ref().unwrap().drainage, mudline::scene::Drainage::Coupled);
     let (b, du, dp) = measured_b(scene);

@@ -110,8 +110,8 @@ fn undrained_element_pore_pressure_is_b_times_the_mean_stress() {
 /// pore water's surface under it is free, a drained top, and the column drains
 /// far faster than k allows: Δu/Δσm 0.907 at 0.3 s, and with the load ramped
 /// over 1 s 0.878 / 0.793 / 0.680 at 1 / 2 / 5 s (δ-SPH carries part of it:
-/// without it 0.915 / 0.919 / 0.855). Sealed, it is 0.863 at 0.3 s and drifts to
-/// 0.846 at 3 s.
+/// without it 0.915 / 0.919 / 0.855), at Δd 0.1 m; at 0.3 s it is 0.857 / 0.858
+/// at Δd 0.05 / 0.025 m. Sealed, it is 0.863 at 0.3 s and drifts to 0.846 at 3 s.
 #[test]
 fn coupled_element_at_small_k_pore_pressure_is_b_times_the_mean_stress() {
     let text = OEDOMETER

@@ -27,27 +27,21 @@ impl Simulation {
     /// v += τ a, then the semi-implicit drag over τ.
     fn kick_interval(&mut self, tau: f64) {
         let t0 = Instant::now();
-        let kick2 = |vx: &mut [f64], vz: &mut [f64], ax: &[f64], az: &[f64]| {
+        // alpha: the soil's local damping (0 for water)
+        let kick2 = |vx: &mut [f64], vz: &mut [f64], ax: &[f64], az: &[f64], alpha: f64| {
             (vx, vz).into_par_iter().zip((ax, az)).with_min_len(2048).for_each(|((vx, vz), (ax, az))| {
-                *vx += tau * ax;
-                *vz += tau * az;
+                *vx += tau * local_damping(*ax, *vx, alpha);
+                *vz += tau * local_damping(*az, *vz, alpha);
             })
         };
         if let Some(w) = &mut self.water {
             let w = &mut w.state;
-            kick2(&mut w.vx, &mut w.vz, &w.ax, &w.az);
+            kick2(&mut w.vx, &mut w.vz, &w.ax, &w.az, 0.0);
         }
         if let Some(s) = &mut self.soil {
             let alpha = s.params.local_damping;
             let s = &mut s.state;
-            if alpha > 0.0 {
-                (&mut s.vx, &mut s.vz).into_par_iter().zip((&s.ax, &s.az)).with_min_len(2048).for_each(|((vx, vz), (ax, az))| {
-                    *vx += tau * local_damping(*ax, *vx, alpha);
-                    *vz += tau * local_damping(*az, *vz, alpha);
-                });
-            } else {
-                kick2(&mut s.vx, &mut s.vz, &s.ax, &s.az);
-            }
+            kick2(&mut s.vx, &mut s.vz, &s.ax, &s.az, alpha);
         }
         self.timers.integrate_s += t0.elapsed().as_secs_f64();
         if self.soil.is_some() && self.water.is_some() {
@@ -279,10 +273,11 @@ fn move_particles(x: &mut [f64], z: &mut [f64], vx: &[f64], vz: &[f64], dt: f64)
 
 /// The acceleration a with local (Cundall) damping: α |a| taken off against
 /// the velocity v (none at rest), so the damping force vanishes with the
-/// unbalanced force and does not grow with speed (method.md §4.1).
+/// unbalanced force and does not grow with speed (method.md §4.1). α = 0
+/// returns a itself.
 #[inline(always)]
 fn local_damping(a: f64, v: f64, alpha: f64) -> f64 {
-    if v == 0.0 {
+    if alpha == 0.0 || v == 0.0 {
         a
     } else {
         a - alpha * a.abs() * v.signum()
@@ -305,5 +300,8 @@ mod tests {
         assert_eq!(local_damping(2.0, 0.0, alpha), 2.0);
         assert_eq!(local_damping(0.0, 7.0, alpha), 0.0);
         assert_eq!(local_damping(0.0, 700.0, alpha), 0.0);
+        // off: a itself, bit for bit (−0.0 stays −0.0)
+        assert_eq!(local_damping(-0.0, 1.0, 0.0).to_bits(), (-0.0f64).to_bits());
+        assert_eq!(local_damping(3.0, -1.0, 0.0), 3.0);
     }
 }

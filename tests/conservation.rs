@@ -18,12 +18,12 @@
 //! margin between the floor and a real error is many decades wide.
 //!
 //! Not pairwise, on purpose, and so not tested here: inside the soil the
-//! water pressure term takes the hydrostatic background p̂ in consistent
-//! difference form (`water_rates.rs`, the `ph` field of a water point,
-//! χ w p̂), which gives each mixture particle a net force −A ∇p̂ that is
+//! water pressure term takes out the hydrostatic background p̂ and applies
+//! its exact gradient (`water_rates.rs`, the `wph` field of a water point,
+//! w p̂), which gives each mixture particle a net force −A χ ∇(w p̂) that is
 //! balanced by gravity, not by its neighbours. The water–water test therefore
 //! uses free water (χ = 0, no soil); the mixture tests take that background
-//! out of the packed points (ph = 0) before summing.
+//! out of the packed points (wph = 0) before summing.
 
 mod common;
 
@@ -227,7 +227,7 @@ fn masses_s(p: &PointSet<SoilPoint>) -> Vec<f64> {
 fn water_water(axisymmetric: bool) {
     let sim = randomised(Phases::Water, axisymmetric, 1e-4, 11);
     let pts = sim.water_points().unwrap();
-    assert!(pts.pts.iter().all(|p| p.ph == 0.0 && p.chi == 0.0), "free water has no hydrostatic background");
+    assert!(pts.pts.iter().all(|p| p.wph == 0.0 && p.chi == 0.0), "free water has no hydrostatic background");
     assert!(pts.pts.iter().any(|p| p.p < 0.0) && pts.pts.iter().any(|p| p.ap > 0.0), "artificial pressure must be active");
     let acc = water_pass(&sim, pts, None);
     let g = sim.cfg().gravity;
@@ -275,7 +275,7 @@ fn coupling_only(axisymmetric: bool) {
     let mut w = sim.water_points().unwrap().clone();
     let mut s = sim.soil_points().unwrap().clone();
     for p in &mut w.pts {
-        (p.vx, p.vz, p.pw, p.ph, p.ap) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        (p.vx, p.vz, p.pw, p.wph, p.ap) = (0.0, 0.0, 0.0, 0.0, 0.0);
     }
     for p in &mut s.pts {
         (p.vx, p.vz, p.txx, p.tzz, p.txz) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -314,7 +314,7 @@ fn all_pairs_in_mixture(axisymmetric: bool) {
     let sim = randomised(Phases::Both, axisymmetric, 1e-4, 41);
     let mut w = sim.water_points().unwrap().clone();
     for p in &mut w.pts {
-        p.ph = 0.0;
+        p.wph = 0.0;
     }
     let s = sim.soil_points().unwrap();
     let (wg, sg) = (sim.water_ghosts().unwrap(), sim.soil_ghosts().unwrap());

@@ -128,7 +128,7 @@ fn plane_strain_stays_at_rest_fine() {
 /// (`walls.rs::ring_scale`), so the planar w p̃ and w σ' keep growing with r at
 /// the wall and the hoop term stays balanced there.
 #[test]
-#[ignore = "misses target: σ'zz off geostatic by 0.0220 at Δd 0.2 m (max over 20,000 steps), target ≤ 0.02 (docs/verification.md, r–z rest state)"]
+#[ignore = "misses target: σ'zz off geostatic by 0.0208 at Δd 0.2 m (max over 20,000 steps), target ≤ 0.02 (docs/verification.md, r–z rest state)"]
 fn axisymmetric_stays_at_rest_coarse() {
     assert_at_rest(&run(0.2, true));
 }
@@ -136,4 +136,42 @@ fn axisymmetric_stays_at_rest_coarse() {
 #[test]
 fn axisymmetric_stays_at_rest_fine() {
     assert_at_rest(&run(0.1, true));
+}
+
+/// r–z, weakly dragged pore water (k = 0.1 m/s, γ = n g / k = 39 1/s): it
+/// stays at rest (method.md §2.12). With the hydrostatic background in pair
+/// difference form a checkerboard along the axis grew from rest at about
+/// 4 1/s at this Δd, to 0.15 m/s rms at 1.5 s. Tolerance: 0.01 m/s rms of
+/// the pore water's speed over the last second, the Darcy speed k i / n of a
+/// hydraulic gradient i = 0.04.
+#[test]
+fn axisymmetric_weakly_dragged_pore_water_stays_at_rest() {
+    let mut scene: Scene = common::scene("hydrostatic.toml");
+    scene.simulation.spacing_m = 0.2;
+    scene.simulation.geometry = Geometry::Axisymmetric;
+    scene.domain.left = WallKind::Axis;
+    let soil = scene.soil.as_mut().unwrap();
+    soil.permeability_m_s = 0.1;
+    let n = soil.porosity;
+    let mut sim = Simulation::new(scene).unwrap();
+    let rms_pore_speed = |sim: &Simulation| {
+        let w = sim.water().unwrap();
+        let (mut sum, mut count) = (0.0, 0usize);
+        for a in 0..w.vx.len() {
+            if w.porosity[a] < 0.5 * (1.0 + n) {
+                sum += w.vx[a] * w.vx[a] + w.vz[a] * w.vz[a];
+                count += 1;
+            }
+        }
+        (sum / count as f64).sqrt()
+    };
+    let mut worst: f64 = 0.0;
+    for k in 1..=30 {
+        sim.advance_to(0.1 * k as f64).unwrap();
+        if k > 20 {
+            worst = worst.max(rms_pore_speed(&sim));
+        }
+    }
+    eprintln!("r–z, k = 0.1 m/s, Δd 0.2 m: pore-water rms speed over 2–3 s at most {worst:.2e} m/s");
+    assert!(worst < 0.01, "pore water left rest: {worst:.3e} m/s rms (tolerance 0.01 m/s)");
 }

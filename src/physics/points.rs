@@ -91,9 +91,11 @@ pub struct WaterPoint {
     pub c: f64,
     /// w p̃: the pressure term of the momentum sum [Pa] (ring weight times pressure).
     pub pw: f64,
-    /// χ w p̂: the hydrostatic background pressure (from the scene's lowest still-water level)
-    /// that the pressure term takes in consistent difference form [Pa].
-    pub ph: f64,
+    /// w p̂: the hydrostatic background pressure (from the scene's lowest still-water level;
+    /// odd across the axis, like `pw`), 0 in scenes without pore water. Inside the soil the
+    /// pressure term's symmetric form takes w p̃ − χ w p̂ and the background's gradient is
+    /// applied exactly [Pa].
+    pub wph: f64,
     /// Porosity n.
     pub n: f64,
     /// Kernel gradient correction M = L⁻¹ (symmetric: m11, m12, m22).

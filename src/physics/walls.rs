@@ -26,7 +26,7 @@
 //! the bisector as the water moves and a particle at the vertex has no image
 //! of its own, so the corners pump energy into the water.
 
-use super::eos::Tait;
+use super::eos::{StillWater, Tait};
 use super::points::{Ctx, SoilPoint, WaterPoint};
 use crate::scene::WallKind;
 use crate::structures::Polygon;
@@ -186,6 +186,9 @@ pub struct MirrorParams {
     pub gravity: f64,
     /// r–z: a ghost carries the ring weight of its own radius.
     pub axisymmetric: bool,
+    /// The pores' hydrostatic background p̂ (scenes with soil and water):
+    /// a water ghost carries w p̂ of its own place.
+    pub background: Option<StillWater>,
 }
 
 /// Ring weight of a ghost at x_g over its source's at x (r–z): across an outer
@@ -385,6 +388,9 @@ impl Walls {
         self.water_scalars(&mut g, p, mp);
         g.pw *= mi.w_sign;
         g.ap *= mi.w_sign;
+        if let Some(bg) = mp.background {
+            g.wph = mi.w_sign * g.w * bg.pressure(g.z);
+        }
         g
     }
 
@@ -500,7 +506,7 @@ impl Walls {
             (g.m11, g.m12, g.m22) = (1.0, 0.0, 1.0);
             (g.gx, g.gz) = (0.0, 0.0);
             (g.g11, g.g12, g.g22) = (0.0, 0.0, 0.0);
-            (g.chi, g.ph, g.k_drag, g.s_real) = (0.0, 0.0, 0.0, 0.0);
+            (g.chi, g.wph, g.k_drag, g.s_real) = (0.0, 0.0, 0.0, 0.0);
         }
     }
 

@@ -25,6 +25,7 @@
 
 use super::artificial_viscosity::monaghan_inv;
 use super::darcy_drag::pair_coefficient;
+use super::eos::StillWater;
 use super::points::{corrected_pair, Ctx, PointSet, SoilPoint, WaterParams, WaterPoint};
 use crate::half_pairs::{sweep_phase, Rows, Slots};
 use crate::neighbours::Neighbours;
@@ -119,11 +120,12 @@ pub struct WaterForcesOut<'a> {
     pub body_of: &'a mut [u32],
 }
 
-/// Pair force of water pair (a, b): F_ab = A_a A_b (w p̃|_a + w p̃|_b − 2 χ_a w p̂|_a + f^ϑ (w R|_a + w R|_b)) ∇W
-///      + m_a m_b Π/w̄ ∇W − m_a m_b μ (n_a + n_b)/(ρ_a ρ_b w̄) x·∇W/(r² + η²) v_ab:
-/// a receives −F_ab; b receives F_ab less the difference of the two
-/// particles' p̂ terms, 2 A_a A_b (χ w p̂|_b − χ w p̂|_a) ∇W (returned
-/// third: the consistent difference form is one-sided). The geometry comes
+/// Pair force of water pair (a, b): F_ab = A_a A_b (B_ab + f^ϑ (w R|_a + w R|_b)) ∇W
+///      + m_a m_b Π/w̄ ∇W − m_a m_b μ (n_a + n_b)/(ρ_a ρ_b w̄) x·∇W/(r² + η²) v_ab,
+/// with, for Q = w p̂ and E = w p̃ − χ Q, B_ab = E_a + E_b + (χ_b Q_b − χ_a Q_a)
+/// (plane strain) or E_a + E_b + (χ_b − χ_a) Q_b (r–z, where `forces_on`
+/// adds χ_a ∇Q exactly): a receives −F_ab; b receives F_ab plus B_ba − B_ab
+/// (returned third: the background terms are one-sided). The geometry comes
 /// from the caller, which caches f for the continuity pass.
 #[inline(always)]
 fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
@@ -142,16 +144,24 @@ fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
     let inv_wbar = if AXI { 2.0 / (pa.w + pb.w) } else { 1.0 };
     let vdotx = dvx * dx + dvz * dz;
     let pi = monaghan_inv(wp.av_alpha, wp.av_beta, h, 0.5 * (pa.c + pb.c), 0.5 * (pa.inv_rho + pb.inv_rho), vdotx, inv_r2e);
-    // Inside the soil the hydrostatic background p̂ goes in consistent
-    // difference form (p̂_b − p̂_a) and only the rest p − p̂ in the symmetric,
-    // momentum-conserving form: (p_a − p̂_a) + (p_b − p̂_b) + (p̂_b − p̂_a).
-    // The symmetric form's zeroth-order term p_a Σ A ∇W regularises free
-    // water, but in the soil the drag stops the particles from relaxing and
-    // with the full p it drives spurious seepage (2–3 × Darcy in the U-tube).
-    // p̂ stands at the scene's lowest still-water level, so p − p̂ starts ≥ 0:
-    // where it is negative this term pulls the pore water into clumps (the
-    // U-tube's pores emptied with p̂ from its mean level).
-    let mut pres = pa.pw + pb.pw - 2.0 * pa.ph;
+    // Inside the soil only the rest of the pressure, w p − χ w p̂, goes in
+    // the symmetric, momentum-conserving form. Its zeroth-order term
+    // p_a Σ A ∇W regularises free water, but in the soil the drag stops the
+    // particles from relaxing and with the full p it drives spurious seepage
+    // (2–3 × Darcy in the U-tube). p̂ stands at the scene's lowest
+    // still-water level, so p − p̂ starts ≥ 0: where it is negative this term
+    // pulls the pore water into clumps (the U-tube's pores emptied with p̂
+    // from its mean level). The background χ w p̂ itself:
+    // - plane strain: in consistent difference form, χ_b w p̂_b − χ_a w p̂_a;
+    // - r–z: that difference is off by O(ρ g δ) at a particle displaced by δ
+    //   (no first-order gradient is exact for w p̂ = 2πr p̂), a negative
+    //   stiffness under which weakly dragged pore water at the axis left
+    //   rest at about 2 √(g/Δd) (method.md §2.12). Its part χ_a (w p̂_b −
+    //   w p̂_a) sums to χ_a ∇(w p̂) wherever the water's own kernel is full,
+    //   the mudline included, so `forces_on` applies that gradient exactly
+    //   and only χ's rise across the mudline, (χ_b − χ_a) w p̂_b, stays here.
+    let (ea, eb) = (pa.pw - pa.chi * pa.wph, pb.pw - pb.chi * pb.wph);
+    let mut pres = if AXI { ea + eb + (pb.chi - pa.chi) * pb.wph } else { pa.pw + pb.pw - 2.0 * (pa.chi * pa.wph) };
     if AP {
         let rr = pa.ap + pb.ap;
         if rr > 0.0 {
@@ -168,7 +178,8 @@ fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
         fx -= visc * dvx;
         fz -= visc * dvz;
     }
-    let dph = 2.0 * aa * (pa.ph - pb.ph);
+    // b's coefficient less a's (r–z: b's is ea + eb + (χ_a − χ_b) w p̂_a)
+    let dph = if AXI { aa * (pa.chi - pb.chi) * (pa.wph + pb.wph) } else { 2.0 * aa * (pa.chi * pa.wph - pb.chi * pb.wph) };
     (fx, fz, dph * gx, dph * gz)
 }
 
@@ -255,9 +266,20 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &WaterForcesI
             ws.each(a, &s_real.pts, &s_ghost.pts, [pa.x, pa.z], r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
         }
         az -= g;
+        // r–z: the pores' hydrostatic background, −χ ∇(w p̂)/(w ρ), exact,
+        // so a particle's place does not change it (its radial part,
+        // −χ p̂/(ρ r), goes with the hoop term)
+        let mut p_hoop = pa.p;
+        if AXI && pa.chi > 0.0 && pa.wph != 0.0 {
+            let bg = StillWater { tait: wp.tait, gravity: g, level_m: wp.background_level };
+            if pa.z < bg.level_m {
+                az += pa.chi * bg.density(pa.z) * g / pa.rho;
+            }
+            p_hoop -= pa.chi * bg.pressure(pa.z);
+        }
         if AXI {
             let r = pa.x.abs().max(0.25 * ctx.spacing);
-            ax += pa.p / (pa.rho * r);
+            ax += p_hoop / (pa.rho * r);
         }
         let i = a - base;
         fx_acc[i] += fx + pa.m * ax;

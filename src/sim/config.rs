@@ -4,6 +4,7 @@
 use crate::grid::CellGrid;
 use crate::kernel::Wendland2D;
 use crate::physics::drucker_prager::DruckerPrager;
+use crate::physics::eos::StillWater;
 use crate::physics::points::{Ctx, SoilParams, WaterParams};
 use crate::physics::walls::{MirrorParams, Walls};
 use crate::scene::{DeltaSphForm, Drainage, DragVelocity, Geometry, MotionSection, Scene, WaterContinuity};
@@ -67,6 +68,9 @@ impl Config {
                 water_density: water.map(|w| w.tait.rho0).unwrap_or(0.0),
                 gravity: s.gravity_m_s2,
                 axisymmetric: s.geometry == Geometry::Axisymmetric,
+                background: water
+                    .filter(|_| scene.soil.is_some())
+                    .map(|w| StillWater { tait: w.tait, gravity: s.gravity_m_s2, level_m: w.background_level }),
             },
             max_steps: s.max_steps,
             skin_m: skin,

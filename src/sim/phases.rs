@@ -4,6 +4,7 @@
 use crate::particles::{Soil, Water};
 use crate::physics::darcy_drag::volume_coefficient;
 use crate::physics::drucker_prager::moduli;
+use crate::physics::eos::StillWater;
 use crate::physics::points::{Ctx, PointSet, SoilParams, SoilPoint, WaterParams, WaterPoint};
 use rayon::prelude::*;
 
@@ -84,6 +85,8 @@ impl WaterPhase {
         let tait = wp.tait;
         let eps = wp.ap_eps;
         let k_vol = soil_permeability.map(|k| (k, wp.tait.rho0));
+        // the pores' hydrostatic background, where there are pores
+        let background = soil_permeability.map(|_| StillWater { tait, gravity: g, level_m: wp.background_level });
         let Water { x, z, vx, vz, mass, rho, porosity, pressure, soil_sum, coupling_g, mixture, kgc, .. } = &self.state;
         // written in place (collecting built each 216-byte record on the
         // stack and copied it with memmove)
@@ -117,10 +120,9 @@ impl WaterPhase {
                 k_drag: k_vol.map(|(k, rho0)| volume_coefficient(n, rho0, g, k)).unwrap_or(0.0),
                 s_real: soil_sum[a],
                 chi: mixture[a],
-                ph: if mixture[a] > 0.0 {
-                    mixture[a] * wr * crate::scene::hydrostatic_pressure(tait.rho0, tait.c0, g, (wp.background_level - z[a]).max(0.0))
-                } else {
-                    0.0
+                wph: match background {
+                    Some(bg) => wr * bg.pressure(z[a]),
+                    None => 0.0,
                 },
                 g11: coupling_g[a][0],
                 g12: coupling_g[a][1],

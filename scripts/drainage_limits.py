@@ -71,7 +71,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--spacing", type=float, default=0.5, help="particle spacing of every run [m]")
     ap.add_argument("--out", default=str(ROOT / "docs" / "spudcan"), help="folder for drainage_limits.md")
-    ap.add_argument("--sand-k", default="1e-2,1e-3,1e-4,1e-5", help="the coupled sand's permeabilities [m/s]")
+    ap.add_argument("--sand-k", default="1,1e-1,1e-2,1e-3,1e-4,1e-5", help="the coupled sand's permeabilities [m/s]")
     args = ap.parse_args()
     if not MUDLINE.exists():
         sys.exit(f"{MUDLINE} missing: cargo build --release")

@@ -92,9 +92,9 @@ pub struct WaterPoint {
     /// w p̃: the pressure term of the momentum sum [Pa] (ring weight times pressure).
     pub pw: f64,
     /// w p̂: the hydrostatic background pressure (from the scene's lowest still-water level;
-    /// odd across the axis, like `pw`), 0 in scenes without pore water. Inside the soil the
-    /// pressure term's symmetric form takes w p̃ − χ w p̂ and the background's gradient is
-    /// applied exactly [Pa].
+    /// odd across the axis, like `pw`); 0 in scenes without soil and, in plane strain, where
+    /// χ = 0. Inside the soil the pressure term's symmetric form takes w p̃ − χ w p̂; the
+    /// background goes in pair difference form (plane strain) or as its exact gradient (r–z) [Pa].
     pub wph: f64,
     /// Porosity n.
     pub n: f64,

@@ -186,8 +186,8 @@ pub struct MirrorParams {
     pub gravity: f64,
     /// r–z: a ghost carries the ring weight of its own radius.
     pub axisymmetric: bool,
-    /// The pores' hydrostatic background p̂ (scenes with soil and water):
-    /// a water ghost carries w p̂ of its own place.
+    /// The pores' hydrostatic background p̂ (r–z scenes with soil and
+    /// water): a water ghost carries w p̂ of its own place.
     pub background: Option<StillWater>,
 }
 

@@ -68,8 +68,9 @@ impl Config {
                 water_density: water.map(|w| w.tait.rho0).unwrap_or(0.0),
                 gravity: s.gravity_m_s2,
                 axisymmetric: s.geometry == Geometry::Axisymmetric,
+                // (read by the r–z form only)
                 background: water
-                    .filter(|_| scene.soil.is_some())
+                    .filter(|_| scene.soil.is_some() && s.geometry == Geometry::Axisymmetric)
                     .map(|w| StillWater { tait: w.tait, gravity: s.gravity_m_s2, level_m: w.background_level }),
             },
             max_steps: s.max_steps,

@@ -87,6 +87,7 @@ impl WaterPhase {
         let k_vol = soil_permeability.map(|k| (k, wp.tait.rho0));
         // the pores' hydrostatic background, where there are pores
         let background = soil_permeability.map(|_| StillWater { tait, gravity: g, level_m: wp.background_level });
+        let axisymmetric = ctx.axisymmetric;
         let Water { x, z, vx, vz, mass, rho, porosity, pressure, soil_sum, coupling_g, mixture, kgc, .. } = &self.state;
         // written in place (collecting built each 216-byte record on the
         // stack and copied it with memmove)
@@ -120,9 +121,10 @@ impl WaterPhase {
                 k_drag: k_vol.map(|(k, rho0)| volume_coefficient(n, rho0, g, k)).unwrap_or(0.0),
                 s_real: soil_sum[a],
                 chi: mixture[a],
+                // (plane strain reads it only where χ > 0)
                 wph: match background {
-                    Some(bg) => wr * bg.pressure(z[a]),
-                    None => 0.0,
+                    Some(bg) if axisymmetric || mixture[a] > 0.0 => wr * bg.pressure(z[a]),
+                    _ => 0.0,
                 },
                 g11: coupling_g[a][0],
                 g12: coupling_g[a][1],

@@ -358,6 +358,13 @@ pub struct WaterParams {
     pub mixture_continuity: bool,
 }
 
+impl WaterParams {
+    /// The pores' hydrostatic background p̂: still water at `background_level`.
+    pub fn background(&self, gravity: f64) -> super::eos::StillWater {
+        super::eos::StillWater { tait: self.tait, gravity, level_m: self.background_level }
+    }
+}
+
 /// Parameters of the soil phase.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct SoilParams {

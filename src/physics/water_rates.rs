@@ -25,7 +25,6 @@
 
 use super::artificial_viscosity::monaghan_inv;
 use super::darcy_drag::pair_coefficient;
-use super::eos::StillWater;
 use super::points::{corrected_pair, Ctx, PointSet, SoilPoint, WaterParams, WaterPoint};
 use crate::half_pairs::{sweep_phase, Rows, Slots};
 use crate::neighbours::Neighbours;
@@ -160,8 +159,11 @@ fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
     //   w p̂_a) sums to χ_a ∇(w p̂) wherever the water's own kernel is full,
     //   the mudline included, so `forces_on` applies that gradient exactly
     //   and only χ's rise across the mudline, (χ_b − χ_a) w p̂_b, stays here.
-    let (ea, eb) = (pa.pw - pa.chi * pa.wph, pb.pw - pb.chi * pb.wph);
-    let mut pres = if AXI { ea + eb + (pb.chi - pa.chi) * pb.wph } else { pa.pw + pb.pw - 2.0 * (pa.chi * pa.wph) };
+    let mut pres = if AXI {
+        (pa.pw - pa.chi * pa.wph) + (pb.pw - pb.chi * pb.wph) + (pb.chi - pa.chi) * pb.wph
+    } else {
+        pa.pw + pb.pw - 2.0 * (pa.chi * pa.wph)
+    };
     if AP {
         let rr = pa.ap + pb.ap;
         if rr > 0.0 {
@@ -178,7 +180,7 @@ fn water_pair<const AXI: bool, const VISC: bool, const AP: bool>(
         fx -= visc * dvx;
         fz -= visc * dvz;
     }
-    // b's coefficient less a's (r–z: b's is ea + eb + (χ_a − χ_b) w p̂_a)
+    // b's coefficient less a's (r–z: b's is E_a + E_b + (χ_a − χ_b) w p̂_a)
     let dph = if AXI { aa * (pa.chi - pb.chi) * (pa.wph + pb.wph) } else { 2.0 * aa * (pa.chi * pa.wph - pb.chi * pb.wph) };
     (fx, fz, dph * gx, dph * gz)
 }
@@ -209,6 +211,7 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &WaterForcesI
     let r2max = k.support_sq;
     let eta2 = 0.01 * k.h * k.h;
     let g = ctx.gravity;
+    let background = wp.background(g);
     let (((fx_acc, fz_acc), (drag_acc, (bf_acc, bo_acc))), cache) = acc;
     for a in range {
         let pa = &water.pts[a];
@@ -266,18 +269,15 @@ fn forces_on<const AXI: bool, const VISC: bool, const AP: bool>(e: &WaterForcesI
             ws.each(a, &s_real.pts, &s_ghost.pts, [pa.x, pa.z], r2max, |_, g, pi, dx, dz, r2| coupling(pi, dx, dz, r2, !g));
         }
         az -= g;
-        // r–z: the pores' hydrostatic background, −χ ∇(w p̂)/(w ρ), exact,
-        // so a particle's place does not change it (its radial part,
-        // −χ p̂/(ρ r), goes with the hoop term)
-        let mut p_hoop = pa.p;
-        if AXI && pa.chi > 0.0 && pa.wph != 0.0 {
-            let bg = StillWater { tait: wp.tait, gravity: g, level_m: wp.background_level };
-            if pa.z < bg.level_m {
-                az += pa.chi * bg.density(pa.z) * g / pa.rho;
-            }
-            p_hoop -= pa.chi * bg.pressure(pa.z);
-        }
         if AXI {
+            // the pores' hydrostatic background, −χ ∇(w p̂)/(w ρ), exact, so
+            // a particle's place does not change it; its radial part,
+            // −χ p̂/(ρ r), goes with the hoop term (w p̂ ≠ 0 implies w ≠ 0)
+            let mut p_hoop = pa.p;
+            if pa.chi > 0.0 && pa.wph != 0.0 {
+                az += pa.chi * background.density(pa.z) * g / pa.rho;
+                p_hoop -= pa.chi * (pa.wph / pa.w);
+            }
             let r = pa.x.abs().max(0.25 * ctx.spacing);
             ax += p_hoop / (pa.rho * r);
         }

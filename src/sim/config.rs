@@ -4,7 +4,6 @@
 use crate::grid::CellGrid;
 use crate::kernel::Wendland2D;
 use crate::physics::drucker_prager::DruckerPrager;
-use crate::physics::eos::StillWater;
 use crate::physics::points::{Ctx, SoilParams, WaterParams};
 use crate::physics::walls::{MirrorParams, Walls};
 use crate::scene::{DeltaSphForm, Drainage, DragVelocity, Geometry, MotionSection, Scene, WaterContinuity};
@@ -71,7 +70,7 @@ impl Config {
                 // (read by the r–z form only)
                 background: water
                     .filter(|_| scene.soil.is_some() && s.geometry == Geometry::Axisymmetric)
-                    .map(|w| StillWater { tait: w.tait, gravity: s.gravity_m_s2, level_m: w.background_level }),
+                    .map(|w| w.background(s.gravity_m_s2)),
             },
             max_steps: s.max_steps,
             skin_m: skin,

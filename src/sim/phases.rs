@@ -4,7 +4,6 @@
 use crate::particles::{Soil, Water};
 use crate::physics::darcy_drag::volume_coefficient;
 use crate::physics::drucker_prager::moduli;
-use crate::physics::eos::StillWater;
 use crate::physics::points::{Ctx, PointSet, SoilParams, SoilPoint, WaterParams, WaterPoint};
 use rayon::prelude::*;
 
@@ -86,7 +85,7 @@ impl WaterPhase {
         let eps = wp.ap_eps;
         let k_vol = soil_permeability.map(|k| (k, wp.tait.rho0));
         // the pores' hydrostatic background, where there are pores
-        let background = soil_permeability.map(|_| StillWater { tait, gravity: g, level_m: wp.background_level });
+        let background = soil_permeability.map(|_| wp.background(g));
         let axisymmetric = ctx.axisymmetric;
         let Water { x, z, vx, vz, mass, rho, porosity, pressure, soil_sum, coupling_g, mixture, kgc, .. } = &self.state;
         // written in place (collecting built each 216-byte record on the

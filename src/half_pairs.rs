@@ -144,4 +144,11 @@ impl<T> Slots<'_, T> {
     pub fn at(&mut self, slot: usize) -> &mut T {
         &mut self.data[slot - self.upper[self.first] as usize]
     }
+
+    /// The `len` cache entries from global slot `slot` on (one particle's).
+    #[inline(always)]
+    pub fn run(&mut self, slot: usize, len: usize) -> &mut [T] {
+        let at = slot - self.upper[self.first] as usize;
+        &mut self.data[at..at + len]
+    }
 }

@@ -212,6 +212,18 @@ impl Neighbours {
         within(&self.entries[s + self.count_real[i] as usize..s + self.count[i] as usize], ghost, at, r2max, f);
     }
 
+    /// Particle i's upper entries, as [`Neighbours::each_upper`] numbers them:
+    /// (the slot of the first, the entries, how many of them are real). The
+    /// real ones (j > i) come first, then the ghosts, flagged [`GHOST`].
+    #[inline(always)]
+    pub fn upper_entries(&self, i: usize) -> (usize, &[u32], usize) {
+        let s = i * self.stride;
+        let (nr, n) = (self.count_real[i] as usize, self.count[i] as usize);
+        let slot0 = self.upper[i] as usize;
+        let above = n - (self.upper[i + 1] as usize - slot0);
+        (slot0, &self.entries[s + above..s + n], nr - above)
+    }
+
     /// The upper entries of i with their slots, as [`Neighbours::each_upper`],
     /// without the distance test: `f(slot, j, is_ghost, point)`.
     #[inline(always)]

@@ -176,7 +176,7 @@ fn soil_pass(sim: &Simulation, soil: &PointSet<SoilPoint>, water: Option<(&Point
     let ghost = sim.soil_ghosts().unwrap();
     let shh = &sim.soil().unwrap().shh;
     let nb = sim.neighbour_lists();
-    soil_forces(&SoilForcesIn { ctx: &ctx, sp, soil, ghost, shh, excess: &[], ss: &nb.ss, water: water.map(|x| (x, &nb.sw)) }, SoilForcesOut { ax: &mut ax, az: &mut az, drag_total: &mut drag });
+    soil_forces(&SoilForcesIn { ctx: &ctx, sp, soil, ghost, shh, excess: &[], ss: &nb.ss, water: water.map(|x| (x, &nb.sw)) }, SoilForcesOut { ax: &mut ax, az: &mut az, drag_total: &mut drag, pairs: &mut Vec::new() });
     Acc { ax, az, drag }
 }
 
@@ -288,7 +288,7 @@ fn coupling_only(axisymmetric: bool) {
     let n = s.pts.len();
     let (mut ax, mut az, mut drag) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let nb = sim.neighbour_lists();
-    soil_forces(&SoilForcesIn { ctx: &sim.cfg().ctx(), sp: sim.soil_params().unwrap(), soil: &s, ghost: sg, shh: &shh, excess: &[], ss: &nb.ss, water: Some(((&w, wg), &nb.sw)) }, SoilForcesOut { ax: &mut ax, az: &mut az, drag_total: &mut drag });
+    soil_forces(&SoilForcesIn { ctx: &sim.cfg().ctx(), sp: sim.soil_params().unwrap(), soil: &s, ghost: sg, shh: &shh, excess: &[], ss: &nb.ss, water: Some(((&w, wg), &nb.sw)) }, SoilForcesOut { ax: &mut ax, az: &mut az, drag_total: &mut drag, pairs: &mut Vec::new() });
     let as_ = Acc { ax, az, drag };
     let g = sim.cfg().gravity;
     let (wx, wz, wa) = momentum_rate(&masses_w(&w), &aw, g);

@@ -20,7 +20,8 @@ use super::darcy_drag::pair_coefficient;
 use super::water_rates::coupling;
 use super::drucker_prager::DruckerPrager;
 use super::points::{corrected_own, corrected_pair, Ctx, PhasePoints, PointSet, SoilParams, SoilPoint, WaterPoint};
-use crate::half_pairs::{sweep_phase, Rows};
+use crate::half_pairs::{sweep_phase, Rows, Slots};
+use crate::neighbours::GHOST;
 use crate::neighbours::Neighbours;
 use std::ops::Range;
 use crate::tensor::Sym3;
@@ -42,12 +43,24 @@ pub struct SoilForcesIn<'a> {
     pub water: Option<((&'a PointSet<WaterPoint>, &'a PointSet<WaterPoint>), &'a Neighbours)>,
 }
 
-/// Outputs of [`soil_forces`], per soil particle: acceleration [m/s²] and total drag coefficient.
+/// Outputs of [`soil_forces`], per soil particle: acceleration [m/s²] and
+/// total drag coefficient; and the distance of each soil–soil pair, for the
+/// strain rates at the same positions.
 pub struct SoilForcesOut<'a> {
     pub ax: &'a mut [f64],
     pub az: &'a mut [f64],
     pub drag_total: &'a mut [f64],
+    pub pairs: &'a mut SoilPairs,
 }
+
+/// The distance r of each upper entry of the soil–soil lists (the slots of
+/// `Neighbours::upper`), as the force pass found it at x_n; the strain rates,
+/// at the same positions, read it instead of testing the distance and taking
+/// the square root again. −1 marks an entry beyond the support.
+pub type SoilPairs = Vec<f64>;
+
+/// The mark of a [`SoilPairs`] entry beyond the support.
+const BEYOND: f64 = -1.0;
 
 /// Momentum rate of every real soil particle and its total drag coefficient.
 /// Soil–soil pairs in a half-pair sweep ([`crate::half_pairs`]): each pair
@@ -57,13 +70,13 @@ pub struct SoilForcesOut<'a> {
 pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
     let SoilForcesIn { ctx, sp, soil, ghost, shh, excess, ss, water } = *e;
     let (water, sw) = (water.map(|(w, _)| w), water.map(|(_, l)| l));
-    let SoilForcesOut { ax, az, drag_total } = out;
+    let SoilForcesOut { ax, az, drag_total, pairs } = out;
     let k = ctx.kernel;
     let r2max = k.support_sq;
     let g = ctx.gravity;
     let axi = ctx.axisymmetric;
     let single = sp.drainage.single_phase();
-    soil_stress_sweep(ctx, sp, PhasePoints { real: soil, ghost }, ss, (&mut *ax, &mut *az));
+    soil_stress_sweep(ctx, sp, PhasePoints { real: soil, ghost }, ss, (&mut *ax, &mut *az), pairs);
     (ax, az, drag_total).into_par_iter().enumerate().with_min_len(128).for_each(|(i, (ax_o, az_o, drag_o))| {
         let pi = &soil.pts[i];
         let eta_i = pi.w * pi.rho;
@@ -108,23 +121,39 @@ pub fn soil_forces(e: &SoilForcesIn<'_>, out: SoilForcesOut<'_>) {
 /// pair of (i, j) adds (A_j S − η_i m_j Π/w̄ I)·G to i and −(A_i S − η_j
 /// m_i Π/w̄ I)·G to j, with S = T_i + T_j and G the pair's corrected kernel
 /// gradient ∇_i W (both symmetric in the pair but for the sign of G); a
-/// ghost adds to i only. `acc` is overwritten.
-fn soil_stress_sweep(ctx: &Ctx, sp: &SoilParams, points: PhasePoints<SoilPoint>, ss: &Neighbours, acc: (&mut [f64], &mut [f64])) {
+/// ghost adds to i only. `acc` and `pairs` are overwritten.
+fn soil_stress_sweep(ctx: &Ctx, sp: &SoilParams, points: PhasePoints<SoilPoint>, ss: &Neighbours, acc: (&mut [f64], &mut [f64]), pairs: &mut SoilPairs) {
     let PhasePoints { real: soil, ghost } = points;
     let k = ctx.kernel;
     let (r2max, h, axi) = (k.support_sq, k.h, ctx.axisymmetric);
     let (fx_all, fz_all) = acc;
     (&mut *fx_all, &mut *fz_all).into_par_iter().with_min_len(4096).for_each(|(x, z)| (*x, *z) = (0.0, 0.0));
+    // every slot is written by the sweep (reserved exactly: the lists' size
+    // moves a little from rebuild to rebuild, and doubling would hold twice)
+    let slots = *ss.upper.last().unwrap_or(&0) as usize;
+    pairs.reserve_exact(slots.saturating_sub(pairs.len()));
+    pairs.resize(slots, BEYOND);
     let rows = Rows { starts: &soil.idx.start, nx: ctx.grid.nx };
-    type Acc<'a> = (&'a mut [f64], &'a mut [f64]);
+    type Acc<'a> = ((&'a mut [f64], &'a mut [f64]), Slots<'a, f64>);
     let one = |range: Range<usize>, base: usize, acc: &mut Acc| {
-        let (fx_acc, fz_acc) = acc;
+        let ((fx_acc, fz_acc), pairs) = acc;
         for i in range {
             let pi = &soil.pts[i];
             let eta_i = pi.w * pi.rho;
             let (mut fx, mut fz) = (0.0, 0.0);
-            ss.each_upper(i, &soil.pts, &ghost.pts, [pi.x, pi.z], r2max, |_, j, is_ghost, pj, dx, dz, r2| {
-                let f = k.grad_factor(r2.sqrt());
+            let (slot0, upper, nreal) = ss.upper_entries(i);
+            for (n, (&e, r_cached)) in upper.iter().zip(pairs.run(slot0, upper.len())).enumerate() {
+                let (is_ghost, j) = (n >= nreal, (e & !GHOST) as usize);
+                let pj = if is_ghost { &ghost.pts[j] } else { &soil.pts[j] };
+                let (dx, dz) = (pi.x - pj.x, pi.z - pj.z);
+                let r2 = dx * dx + dz * dz;
+                if r2 >= r2max {
+                    *r_cached = BEYOND;
+                    continue;
+                }
+                let r = r2.sqrt();
+                *r_cached = r;
+                let f = k.grad_factor(r);
                 let (gx, gz) = corrected_pair([pi.m11, pi.m12, pi.m22], [pj.m11, pj.m12, pj.m22], f * dx, f * dz);
                 let wbar = if axi { 0.5 * (pi.w + pj.w) } else { 1.0 };
                 let vdotx = (pi.vx - pj.vx) * dx + (pi.vz - pj.vz) * dz;
@@ -140,13 +169,14 @@ fn soil_stress_sweep(ctx: &Ctx, sp: &SoilParams, points: PhasePoints<SoilPoint>,
                     fx_acc[j - base] -= pi.area * sgx - eta_j * pi.m * pgx;
                     fz_acc[j - base] -= pi.area * sgz - eta_j * pi.m * pgz;
                 }
-            });
+            }
             fx_acc[i - base] += fx;
             fz_acc[i - base] += fz;
         }
     };
     for parity in 0..2 {
-        sweep_phase(rows, parity, (&mut *fx_all, &mut *fz_all), &one);
+        let slots = Slots { upper: &ss.upper, first: 0, data: &mut pairs[..] };
+        sweep_phase(rows, parity, ((&mut *fx_all, &mut *fz_all), slots), &one);
     }
 }
 
@@ -178,9 +208,8 @@ pub struct SoilStressIn<'a> {
 /// (i, j) adds A_j (·) to i's sums and A_i (·) to j's, (v_j − v_i) ⊗ ∇_i W
 /// being the same for both (both factors change sign); the self pair adds
 /// only to the kernel sums.
-fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, sums: &mut Vec<StrainSums>) {
+fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, pairs: &[f64], sums: &mut Vec<StrainSums>) {
     let k = ctx.kernel;
-    let r2max = k.support_sq;
     sums.clear();
     sums.resize(soil.pts.len(), [0.0; 9]);
     let rows = Rows { starts: &soil.idx.start, nx: ctx.grid.nx };
@@ -190,8 +219,15 @@ fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, sums: &m
             // the particle's own term (its list holds it; the upper entries do not)
             let w0 = k.w(0.0);
             let mut own = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, pi.area * w0 * pi.vx, pi.area * w0];
-            ss.each_upper_real(i, &soil.pts, [pi.x, pi.z], r2max, |j, pj, dx, dz, r2| {
-                let (wk, f) = k.w_and_grad(r2.sqrt());
+            let (slot0, upper, nreal) = ss.upper_entries(i);
+            for (&e, &r) in upper[..nreal].iter().zip(&pairs[slot0..]) {
+                if r < 0.0 {
+                    continue;
+                }
+                let (wk, f) = k.w_and_grad(r);
+                let j = e as usize;
+                let pj = &soil.pts[j];
+                let (dx, dz) = (pi.x - pj.x, pi.z - pj.z);
                 let (gx, gz) = (f * dx, f * dz);
                 let (vx, vz) = (pj.vx - pi.vx, pj.vz - pi.vz);
                 let t = [vx * gx, vx * gz, vz * gx, vz * gz, -f * dx * dx, -f * dx * dz, -f * dz * dz];
@@ -206,7 +242,7 @@ fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, sums: &m
                 }
                 other[7] += pi.area * wk * pi.vx;
                 other[8] += pi.area * wk;
-            });
+            }
             for (o, x) in acc[i - base].iter_mut().zip(own) {
                 *o += x;
             }
@@ -230,17 +266,21 @@ fn add_ghost_terms(
     ctx: &Ctx,
     soil: &PointSet<SoilPoint>,
     ghost: &PointSet<SoilPoint>,
-    ss: &Neighbours,
+    (ss, pairs): (&Neighbours, &[f64]),
     mirrors: &[super::walls::Mirror],
     i: usize,
     sum: &mut StrainSums,
 ) -> [f64; 4] {
-    let k = ctx.kernel;
-    let r2max = k.support_sq;
     let pi = &soil.pts[i];
     let (mut cxx, mut cxz, mut czx, mut czz) = (0.0, 0.0, 0.0, 0.0);
-    ss.each_ghost(i, &ghost.pts, [pi.x, pi.z], r2max, |_, pj, dx, dz, r2| {
-        let (wk, f) = k.w_and_grad(r2.sqrt());
+    let (slot0, upper, nreal) = ss.upper_entries(i);
+    for (&e, &r) in upper[nreal..].iter().zip(&pairs[slot0 + nreal..]) {
+        if r < 0.0 {
+            continue;
+        }
+        let (wk, f) = ctx.kernel.w_and_grad(r);
+        let pj = &ghost.pts[(e & !GHOST) as usize];
+        let (dx, dz) = (pi.x - pj.x, pi.z - pj.z);
         let ml = -pj.area * f;
         sum[4] += ml * dx * dx;
         sum[5] += ml * dx * dz;
@@ -280,7 +320,7 @@ fn add_ghost_terms(
             sum[2] += pj.area * vjz * gx;
             sum[3] += pj.area * vjz * gz;
         }
-    });
+    }
     [cxx, cxz, czx, czz]
 }
 
@@ -289,13 +329,15 @@ fn add_ghost_terms(
 /// their terms is symmetric in the pair, and the velocity gradient's
 /// correction is applied after, L = U M_i (M symmetric). The ghosts, whose
 /// no-slip images need the corrected gradient, are added per particle.
+/// `lists` is the soil–soil list with the pair distances [`soil_forces`]
+/// found in it at these positions.
 pub fn soil_strain_rates(
     ctx: &Ctx,
     sp: &SoilParams,
     points: PhasePoints<SoilPoint>,
     stress: SoilStressIn,
     out: SoilRatesOut,
-    ss: &Neighbours,
+    lists: (&Neighbours, &[f64]),
     mirrors: &[super::walls::Mirror],
 ) {
     let PhasePoints { real: soil, ghost } = points;
@@ -303,13 +345,14 @@ pub fn soil_strain_rates(
     let dp: DruckerPrager = sp.dp;
     let own_hoop = sp.drainage == crate::scene::Drainage::Undrained;
     let SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc, sums } = out;
-    strain_sweep(ctx, soil, ss, sums);
+    let (ss, pairs) = lists;
+    strain_sweep(ctx, soil, ss, pairs, sums);
     let sums = &sums[..];
     (dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc).into_par_iter().enumerate().with_min_len(128).for_each(
         |(i, (dn_o, dxx_o, dzz_o, dxz_o, dhh_o, lam_o, kgc_o))| {
             let pi = &soil.pts[i];
             let mut sum = sums[i];
-            let [cxx, cxz, czx, czz] = add_ghost_terms(ctx, soil, ghost, ss, mirrors, i, &mut sum);
+            let [cxx, cxz, czx, czz] = add_ghost_terms(ctx, soil, ghost, lists, mirrors, i, &mut sum);
             let [uxx, uxz, uzx, uzz, l0, l1, l2, vr_sum, w_sum] = sum;
             let l = [l0, l1, l2];
             // L = U M + the corrected terms (rows: velocity component, columns: gradient)

@@ -27,7 +27,7 @@ impl Simulation {
         if let Some(SoilPhase { state, params, pts, ghost }) = &mut self.soil {
             let Soil { ax, az, drag_total, shh, excess_pore_pressure, .. } = state;
             let e = SoilForcesIn { ctx: &ctx, sp: params, soil: pts, ghost, shh, excess: excess_pore_pressure, ss: &nbr.ss, water: wpts.map(|w| (w, &nbr.sw)) };
-            soil_forces(&e, SoilForcesOut { ax, az, drag_total });
+            soil_forces(&e, SoilForcesOut { ax, az, drag_total, pairs: &mut self.work.soil_pairs });
         }
         self.timers.rates_s += t0.elapsed().as_secs_f64();
     }

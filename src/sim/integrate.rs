@@ -180,7 +180,7 @@ impl Simulation {
             PhasePoints { real: pts, ghost },
             SoilStressIn { sxx, szz, sxz, shh, youngs, cohesion },
             SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc, sums: &mut self.work.strain_sums },
-            &self.nbr.ss,
+            (&self.nbr.ss, &self.work.soil_pairs[..]),
             &self.cfg.walls.mirrors,
         );
         if !excess_pore_pressure.is_empty() {

@@ -26,6 +26,7 @@ impl Simulation {
             + wk.rho_rate.capacity() * 16
             + wk.corr.capacity() * 24
             + wk.pair_cache.slots.capacity() * 8
+            + wk.soil_pairs.capacity() * 8
             + wk.strain_sums.capacity() * size_of::<crate::physics::soil_rates::StrainSums>();
         let nb = &self.nbr;
         let lists = nb.ww.bytes() + nb.ss.bytes() + nb.ws.bytes() + nb.sw.bytes();

@@ -47,7 +47,7 @@ use crate::particles::{Soil, Water};
 use crate::physics::darcy_drag::DragRefine;
 use crate::physics::points::{PointSet, SoilParams, SoilPoint, WaterParams, WaterPoint};
 use crate::physics::water_rates::PairCache;
-use crate::physics::soil_rates::StrainSums;
+use crate::physics::soil_rates::{SoilPairs, StrainSums};
 use crate::scene::Scene;
 use crate::structures::contact::ContactStep;
 use crate::structures::{Body, Motion};
@@ -100,6 +100,8 @@ struct Work {
     wall_sums: Vec<[f64; 3]>,
     /// The soil's strain-rate sweep sums.
     strain_sums: Vec<StrainSums>,
+    /// Distances of the soil pairs, from the force pass to the strain rates.
+    soil_pairs: SoilPairs,
 }
 
 /// A scene being run: the phases it declares, its bodies, and the step loop.

@@ -64,7 +64,7 @@ impl Simulation {
                 .pts
                 .par_iter()
                 .zip(s.state.ax.par_iter().zip(s.state.az.par_iter()))
-                .with_min_len(1024)
+                .with_min_len(256)
                 .map(|(p, (ax, az))| {
                     let v = (p.vx * p.vx + p.vz * p.vz).sqrt();
                     let a = (ax * ax + az * az).sqrt();

@@ -195,7 +195,7 @@ impl Simulation {
             });
         }
         let dp = sp.dp;
-        (porosity, sxx, szz, sxz, shh, plastic_strain).into_par_iter().enumerate().with_min_len(1024).for_each(|(i, (n, a, b, c, d, ep))| {
+        (porosity, sxx, szz, sxz, shh, plastic_strain).into_par_iter().enumerate().with_min_len(256).for_each(|(i, (n, a, b, c, d, ep))| {
             *n += dt * dn[i];
             let mut sig = Sym3 { xx: *a + dt * dsxx[i], zz: *b + dt * dszz[i], xz: *c + dt * dsxz[i], hh: *d + dt * dshh[i] };
             let before = invariants(&sig).sqrt_j2;

@@ -12,6 +12,7 @@ use crate::particles::Water;
 use crate::physics::eos::StillWater;
 use crate::physics::points::{Ctx, PointSet, WaterPoint};
 use crate::physics::walls::{Walls, NONE};
+use rayon::prelude::*;
 
 /// One phase's particles as the contact sees them. `ax`, `az` hold every
 /// other force's acceleration: the stick force cancels its tangential part
@@ -147,16 +148,17 @@ pub fn bodies_touch(bodies: &mut [Body], mut soil: Option<&mut Particles<'_>>, m
 /// from z = 0.125 to 0.004 m, at porosity 0.12 and σ'zz = −17.7 MPa.
 pub fn soil_backstop(walls: &Walls, s: &mut Particles<'_>, d0: f64, step: ContactStep) {
     let law = ContactLaw { d0, damping: 0.0, friction: 0.0, normal_form: Normal::Predictor, stick: Stick::Velocity };
-    for i in 0..s.x.len() {
-        let m = s.mass[i];
-        walls.solid_edges_within(s.x[i], s.z[i], 2.0 * d0, |sd, n| {
-            let f = contact_force(&law, &ContactParticle { mass: m, signed_distance: sd, normal: n, v_rel: [s.vx[i], s.vz[i]], a_rel: [s.ax[i], s.az[i]] }, step);
+    let (x, z, vx, vz, mass) = (s.x, s.z, s.vx, s.vz, s.mass);
+    (&mut *s.ax, &mut *s.az).into_par_iter().enumerate().with_min_len(256).for_each(|(i, (ax, az))| {
+        let m = mass[i];
+        walls.solid_edges_within(x[i], z[i], 2.0 * d0, |sd, n| {
+            let f = contact_force(&law, &ContactParticle { mass: m, signed_distance: sd, normal: n, v_rel: [vx[i], vz[i]], a_rel: [*ax, *az] }, step);
             if f != [0.0, 0.0] {
-                s.ax[i] += f[0] / m;
-                s.az[i] += f[1] / m;
+                *ax += f[0] / m;
+                *az += f[1] / m;
             }
         });
-    }
+    });
 }
 
 /// The reaction of ghost-walled bodies' mirrored water (the water pass kept

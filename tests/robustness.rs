@@ -249,6 +249,42 @@ fn nan_in_a_soil_stress_stops_with_the_phase_and_particle() {
     assert!(near.contains(&n), "names soil particle {n}, not one within a support of particle {id}: {e}");
 }
 
+/// An out-of-range density in one pore-water particle of coupled soil stops
+/// with advice for pore water: the drained model where the soil drains
+/// freely (a smaller Courant number does not stop the mudline mode of
+/// docs/method.md §2.12; the r–z column of `hydrostatic.toml` at k = 1 m/s,
+/// Δd 0.1 m, stopped so at 8.74 s and runs its 10 s drained). The same in a
+/// free-water particle gets the general advice.
+#[test]
+fn unstable_pore_water_of_coupled_soil_is_advised_the_drained_model() {
+    let mut scene = common::scene("hydrostatic.toml");
+    scene.simulation.spacing_m = 0.2;
+    let mut sim = Simulation::new(scene).unwrap();
+    let mudline = 2.0;
+    let (pore, free) = {
+        let w = sim.water().unwrap();
+        let deep = (0..w.len()).find(|&a| w.z[a] < mudline - 0.5).expect("pore water");
+        let top = (0..w.len()).max_by(|&a, &b| w.z[a].total_cmp(&w.z[b])).unwrap();
+        (deep, top)
+    };
+    for (k, pore_water) in [(pore, true), (free, false)] {
+        let mut st = sim.save_state();
+        let w = st.water.as_mut().unwrap();
+        let (id, x, z) = (w.id[k], w.x[k], w.z[k]);
+        w.rho[k] *= 1.8;
+        let mut run = Simulation::new(sim.scene().clone()).unwrap();
+        run.restore_state(&st).unwrap();
+        let near = ids_near(&run, true, x, z);
+        let e = run_to_error(&mut run, 1);
+        eprintln!("water particle {id} at z = {z:.2} m compressed: {e}");
+        let n = named(&e, Phase::Water).unwrap_or_else(|| panic!("no water particle named: {e}"));
+        assert!(near.contains(&n), "names water particle {n}, not one within a support of particle {id}: {e}");
+        let text = e.to_string();
+        assert_eq!(text.contains("soil.drainage = \"drained\""), pore_water, "{e}");
+        assert!(text.contains("simulation.cfl"), "{e}");
+    }
+}
+
 /// An unstable setup: the dam break with the artificial pressure at ε = 1
 /// (five times the paper's 0.2; `water.artificial_pressure` documents that
 /// at a free-surface tip it feeds the tension it answers). It must stop

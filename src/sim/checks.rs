@@ -5,6 +5,9 @@ use super::{Phase, Simulation, StepError};
 use crate::structures::Motion;
 use rayon::prelude::*;
 
+/// What helps an unstable run in general.
+const GENERIC: &str = "a smaller simulation.cfl, a finer spacing, or a slower structure";
+
 impl Simulation {
     /// The scene's `simulation.max_steps`, if reached.
     pub(super) fn check_step_limit(&self) -> Result<(), StepError> {
@@ -52,7 +55,17 @@ impl Simulation {
                     "velocity ({:.3e}, {:.3e}) m/s, intrinsic density ρ̃/ρ̃0 = {ratio:.4} (allowed 0.5–1.5, |v| < 10 cf)",
                     w.vx[a], w.vz[a]
                 );
-                return Err(self.unstable(Phase::Water, w.id[a], [w.x[a], w.z[a]], detail));
+                let advice = match &self.soil {
+                    Some(s) if !s.params.drainage.single_phase() && w.porosity[a] < 1.0 => format!(
+                        "This is pore water (porosity {:.3}) of coupled soil with k = {:.3e} m/s. Freely draining soil under \
+                         free water can leave rest at the mudline, which a smaller simulation.cfl does not stop (docs/method.md \
+                         §2.12): where the soil drains faster than the load changes (V = v D / c_v ≪ 1, e.g. sand), model it as \
+                         drained (soil.drainage = \"drained\"). Otherwise try {GENERIC}",
+                        w.porosity[a], s.params.permeability
+                    ),
+                    _ => format!("Try {GENERIC}"),
+                };
+                return Err(self.unstable(Phase::Water, w.id[a], [w.x[a], w.z[a]], detail, advice));
             }
         }
         if let Some(sp) = &self.soil {
@@ -75,15 +88,15 @@ impl Simulation {
                     "velocity ({:.3e}, {:.3e}) m/s, porosity {:.4} (allowed 0.01–0.99), σ'zz = {:.3e} Pa",
                     s.vx[i], s.vz[i], s.porosity[i], s.szz[i]
                 );
-                return Err(self.unstable(Phase::Soil, s.id[i], [s.x[i], s.z[i]], detail));
+                return Err(self.unstable(Phase::Soil, s.id[i], [s.x[i], s.z[i]], detail, format!("Try {GENERIC}")));
             }
         }
         Ok(())
     }
 
-    fn unstable(&self, phase: Phase, particle: u32, position_m: [f64; 2], detail: String) -> StepError {
+    fn unstable(&self, phase: Phase, particle: u32, position_m: [f64; 2], detail: String, advice: String) -> StepError {
         let c = &self.clock;
-        StepError::Unstable { phase, particle, position_m, time_s: c.time_s, step: c.step, dt_s: c.dt_prev_s, detail }
+        StepError::Unstable { phase, particle, position_m, time_s: c.time_s, step: c.step, dt_s: c.dt_prev_s, detail, advice }
     }
 }
 

@@ -24,8 +24,9 @@ impl fmt::Display for Phase {
 #[derive(Clone, Debug, PartialEq)]
 pub enum StepError {
     /// A particle's values left their physical range (non-finite, runaway
-    /// speed, density or porosity out of bounds) after step `step`.
-    Unstable { phase: Phase, particle: u32, position_m: [f64; 2], time_s: f64, step: u64, dt_s: f64, detail: String },
+    /// speed, density or porosity out of bounds) after step `step`; `advice`
+    /// says what to change.
+    Unstable { phase: Phase, particle: u32, position_m: [f64; 2], time_s: f64, step: u64, dt_s: f64, detail: String, advice: String },
     /// No positive, finite stable time step exists (a non-finite speed or
     /// acceleration somewhere).
     NoStableStep { time_s: f64, step: u64 },
@@ -48,10 +49,10 @@ pub enum StepError {
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            StepError::Unstable { phase, particle, position_m: [x, z], time_s, step, dt_s, detail } => write!(
+            StepError::Unstable { phase, particle, position_m: [x, z], time_s, step, dt_s, detail, advice } => write!(
                 f,
                 "unstable at t = {time_s:.6} s (step {step}, Δt = {dt_s:.3e} s): {phase} particle {particle} at ({x:.4}, {z:.4}) m: \
-                 {detail}. Try a smaller simulation.cfl, a finer spacing, or a slower structure"
+                 {detail}. {advice}"
             ),
             StepError::NoStableStep { time_s, step } => {
                 write!(f, "unstable at t = {time_s:.6} s (step {step}): the stable time step is not positive and finite")

@@ -31,6 +31,7 @@ use super::points::{Ctx, SoilPoint, WaterPoint};
 use crate::scene::WallKind;
 use crate::structures::Polygon;
 use crate::tensor::{Mat2, Sym2};
+use rayon::prelude::*;
 
 /// One mirror transform.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -564,6 +565,12 @@ impl Walls {
     pub fn reflect_crossings(&self, x: &mut [f64], z: &mut [f64], vx: &mut [f64], vz: &mut [f64], margin_m: f64, leaving: &mut Vec<usize>) -> Result<u64, usize> {
         let mut count = 0;
         leaving.clear();
+        // in most steps no particle is outside: a parallel test first, the
+        // ordered pass only when one is
+        let inside = |x: f64, z: f64| x >= self.x_min && x <= self.x_max && z >= self.z_min && z <= self.z_max;
+        if (&*x, &*z).into_par_iter().with_min_len(512).all(|(&x, &z)| inside(x, z)) {
+            return Ok(0);
+        }
         for i in 0..x.len() {
             // through an open edge, by less than `margin_m`: the particle leaves
             // the domain (farther, or not finite: the run is unstable)
@@ -607,7 +614,7 @@ impl Walls {
                 count += 1;
             }
             // A reflected particle still outside (moved more than the domain) is garbage.
-            if !(x[i] >= self.x_min && x[i] <= self.x_max && z[i] >= self.z_min && z[i] <= self.z_max) {
+            if !inside(x[i], z[i]) {
                 return Err(i);
             }
         }

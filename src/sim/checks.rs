@@ -102,8 +102,9 @@ impl Simulation {
 
 /// The first index i < n with `bad(i)`, scanned in parallel blocks with a
 /// plain loop inside each (rayon's per-item `find_first` costs more than the
-/// checks themselves: 3 % of a dam-break step).
+/// checks themselves: 3 % of a dam-break step). Blocks of 512 split the
+/// soil scenes' 1,300–3,500 particles over the threads.
 fn first_where(n: usize, bad: impl Fn(usize) -> bool + Sync) -> Option<usize> {
-    const BLOCK: usize = 2048;
+    const BLOCK: usize = 512;
     (0..n.div_ceil(BLOCK)).into_par_iter().find_map_first(|b| (b * BLOCK..((b + 1) * BLOCK).min(n)).find(|&i| bad(i)))
 }

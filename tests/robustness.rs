@@ -250,13 +250,14 @@ fn nan_in_a_soil_stress_stops_with_the_phase_and_particle() {
 }
 
 /// An out-of-range density in one pore-water particle of coupled soil stops
-/// with advice for pore water: the drained model where the soil drains
-/// freely (a smaller Courant number does not stop the mudline mode of
+/// with advice for water at the soil: the drained model where the soil
+/// drains freely (a smaller Courant number does not stop the mudline mode of
 /// docs/method.md §2.12; the r–z column of `hydrostatic.toml` at k = 1 m/s,
-/// Δd 0.1 m, stopped so at 8.74 s and runs its 10 s drained). The same in a
-/// free-water particle gets the general advice.
+/// Δd 0.1 m, stopped so at 8.74 s with free water at the mudline, and runs
+/// its 10 s drained). The same in free water more than a support above the
+/// mudline gets the general advice.
 #[test]
-fn unstable_pore_water_of_coupled_soil_is_advised_the_drained_model() {
+fn unstable_water_at_coupled_soil_is_advised_the_drained_model() {
     let mut scene = common::scene("hydrostatic.toml");
     scene.simulation.spacing_m = 0.2;
     let mut sim = Simulation::new(scene).unwrap();

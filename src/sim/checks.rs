@@ -55,13 +55,20 @@ impl Simulation {
                     "velocity ({:.3e}, {:.3e}) m/s, intrinsic density ρ̃/ρ̃0 = {ratio:.4} (allowed 0.5–1.5, |v| < 10 cf)",
                     w.vx[a], w.vz[a]
                 );
+                // pore water, or free water within a support above the mudline
+                let reach = self.cfg.kernel.support();
+                let at_soil = w.porosity[a] < 1.0 || self.mudline_m.is_some_and(|m| w.z[a] < m + reach);
+                let height = w.z[a] - self.mudline_m.unwrap_or(f64::NAN);
+                let side = if height >= 0.0 { "above" } else { "below" };
                 let advice = match &self.soil {
-                    Some(s) if !s.params.drainage.single_phase() && w.porosity[a] < 1.0 => format!(
-                        "This is pore water (porosity {:.3}) of coupled soil with k = {:.3e} m/s. Freely draining soil under \
-                         free water can leave rest at the mudline, which a smaller simulation.cfl does not stop (docs/method.md \
-                         §2.12): where the soil drains faster than the load changes (V = v D / c_v ≪ 1, e.g. sand), model it as \
-                         drained (soil.drainage = \"drained\"). Otherwise try {GENERIC}",
-                        w.porosity[a], s.params.permeability
+                    Some(s) if !s.params.drainage.single_phase() && at_soil => format!(
+                        "This is water at coupled soil with k = {:.3e} m/s (porosity {:.3} there, {:.3} m {side} the mudline). \
+                         Freely draining soil under free water can leave rest at the mudline, which a smaller simulation.cfl \
+                         does not stop (docs/method.md §2.12): where the soil drains faster than the load changes \
+                         (V = v D / c_v ≪ 1, e.g. sand), model it as drained (soil.drainage = \"drained\"). Otherwise try {GENERIC}",
+                        s.params.permeability,
+                        w.porosity[a],
+                        height.abs()
                     ),
                     _ => format!("Try {GENERIC}"),
                 };

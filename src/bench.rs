@@ -61,9 +61,10 @@ pub fn run(opts: &BenchOptions, mut log: impl FnMut(&str)) -> Result<Vec<BenchRo
         let stages = vec![
             ("sort+lists", t.sort_s / total),
             ("prepare", t.prepare_s / total),
-            ("rates", t.rates_s / total),
+            ("forces", t.rates_s / total),
             ("contact", t.contact_s / total),
             ("drag", t.drag_s / total),
+            ("strain", t.strain_s / total),
             ("integrate", t.integrate_s / total),
         ];
         let particles = sim.particle_count();

@@ -117,8 +117,10 @@ impl Simulation {
     pub(super) fn advance_fields(&mut self, dt: f64) {
         let t0 = Instant::now();
         self.advance_water_density(dt);
+        let strain_before = self.timers.strain_s;
         self.advance_soil_fields(dt);
-        self.timers.integrate_s += t0.elapsed().as_secs_f64();
+        // the strain rates count in their own stage
+        self.timers.integrate_s += t0.elapsed().as_secs_f64() - (self.timers.strain_s - strain_before);
     }
 
     /// The water's continuity (with δ-SPH) to t_{n+1}.
@@ -173,6 +175,7 @@ impl Simulation {
         let Some(SoilPhase { state: s, params: sp, pts, ghost }) = &mut self.soil else { return };
         let ctx = self.cfg.ctx();
         refresh_velocities(&mut pts.pts, &mut ghost.pts, &s.vx, &s.vz, &self.cfg.walls.mirrors);
+        let t0 = Instant::now();
         let Soil { z, porosity, sxx, szz, sxz, shh, plastic_strain, dn, dsxx, dszz, dsxz, dshh, lambda_dot, cohesion, youngs, kgc, excess_pore_pressure, .. } = s;
         soil_strain_rates(
             &ctx,
@@ -183,6 +186,7 @@ impl Simulation {
             (&self.nbr.ss, &self.work.soil_pairs[..]),
             &self.cfg.walls.mirrors,
         );
+        self.timers.strain_s += t0.elapsed().as_secs_f64();
         if !excess_pore_pressure.is_empty() {
             // undrained: dp_e/dt = −(Kf/n) ∇·v, with ∇·v = (dn/dt)/(1 − n), the
             // volumetric rate σ' sees too; the pore water cavitates rather than

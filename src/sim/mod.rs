@@ -64,12 +64,14 @@ pub struct StageTimers {
     pub rates_s: f64,
     pub contact_s: f64,
     pub drag_s: f64,
+    /// The soil's strain-rate sweep and stress rates (part of the field update).
+    pub strain_s: f64,
     pub integrate_s: f64,
 }
 
 impl StageTimers {
     pub fn total_s(&self) -> f64 {
-        self.sort_s + self.prepare_s + self.rates_s + self.contact_s + self.drag_s + self.integrate_s
+        self.sort_s + self.prepare_s + self.rates_s + self.contact_s + self.drag_s + self.strain_s + self.integrate_s
     }
 }
 

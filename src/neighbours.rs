@@ -195,23 +195,6 @@ impl Neighbours {
         });
     }
 
-    /// As [`each_upper`](Self::each_upper), over the real upper neighbours
-    /// only: `f(j, point, dx, dz, r²)` for each real pair once over all i.
-    #[inline(always)]
-    pub fn each_upper_real<P: HasPos>(&self, i: usize, real: &[P], at: [f64; 2], r2max: f64, f: impl FnMut(usize, &P, f64, f64, f64)) {
-        let s = i * self.stride;
-        let (nr, n) = (self.count_real[i] as usize, self.count[i] as usize);
-        let above = n - (self.upper[i + 1] - self.upper[i]) as usize;
-        within(&self.entries[s + above..s + nr], real, at, r2max, f);
-    }
-
-    /// As [`each`](Self::each), over the ghost neighbours only: `f(j, point, dx, dz, r²)`.
-    #[inline(always)]
-    pub fn each_ghost<P: HasPos>(&self, i: usize, ghost: &[P], at: [f64; 2], r2max: f64, f: impl FnMut(usize, &P, f64, f64, f64)) {
-        let s = i * self.stride;
-        within(&self.entries[s + self.count_real[i] as usize..s + self.count[i] as usize], ghost, at, r2max, f);
-    }
-
     /// Particle i's upper entries, as [`Neighbours::each_upper`] numbers them:
     /// (the slot of the first, the entries, how many of them are real). The
     /// real ones (j > i) come first, then the ghosts, flagged [`GHOST`].
@@ -228,13 +211,10 @@ impl Neighbours {
     /// without the distance test: `f(slot, j, is_ghost, point)`.
     #[inline(always)]
     pub fn each_upper_slot<P: HasPos>(&self, i: usize, real: &[P], ghost: &[P], mut f: impl FnMut(usize, usize, bool, &P)) {
-        let s = i * self.stride;
-        let (nr, n) = (self.count_real[i] as usize, self.count[i] as usize);
-        let slot0 = self.upper[i] as usize;
-        let above = n - (self.upper[i + 1] as usize - slot0);
+        let (slot0, upper, nreal) = self.upper_entries(i);
         // one loop (one call site, so `f` inlines), as in `each`
-        for (k, &e) in self.entries[s + above..s + n].iter().enumerate() {
-            let is_ghost = k + above >= nr;
+        for (k, &e) in upper.iter().enumerate() {
+            let is_ghost = k >= nreal;
             let j = (e & !GHOST) as usize;
             f(slot0 + k, j, is_ghost, if is_ghost { &ghost[j] } else { &real[j] });
         }

@@ -206,6 +206,23 @@ fn ids_near(sim: &Simulation, water: bool, x: f64, z: f64) -> Vec<u32> {
     (0..ids.len()).filter(|&k| (xs[k] - x).hypot(zs[k] - z) <= r).map(|k| ids[k]).collect()
 }
 
+/// Edits water particle `k` of a saved state of `sim` and runs one step of a
+/// fresh simulation restored from it: the error, which must name a water
+/// particle within a support of the edited one, and that particle's (id, z).
+fn water_edited(sim: &Simulation, k: usize, edit: impl FnOnce(&mut mudline::particles::Water)) -> (StepError, u32, f64) {
+    let mut st = sim.save_state();
+    let w = st.water.as_mut().unwrap();
+    let (id, x, z) = (w.id[k], w.x[k], w.z[k]);
+    edit(w);
+    let mut run = Simulation::new(sim.scene().clone()).unwrap();
+    run.restore_state(&st).unwrap();
+    let near = ids_near(&run, true, x, z);
+    let e = run_to_error(&mut run, 1);
+    let n = named(&e, Phase::Water).unwrap_or_else(|| panic!("no water particle named: {e}"));
+    assert!(near.contains(&n), "names water particle {n}, not one within a support of particle {id}: {e}");
+    (e, id, z)
+}
+
 /// A NaN velocity of one water particle: the first step stops with an error
 /// naming a water particle within one support of it (the NaN reaches its
 /// neighbours in that step's force pass).
@@ -213,18 +230,10 @@ fn ids_near(sim: &Simulation, water: bool, x: f64, z: f64) -> Vec<u32> {
 fn nan_in_a_water_velocity_stops_with_the_phase_and_particle() {
     let mut scene = common::scene("dam_break.toml");
     scene.simulation.spacing_m = 0.1;
-    let mut sim = Simulation::new(scene).unwrap();
-    let mut st = sim.save_state();
-    let w = st.water.as_mut().unwrap();
-    let k = w.len() / 2;
-    let (id, x, z) = (w.id[k], w.x[k], w.z[k]);
-    w.vx[k] = f64::NAN;
-    sim.restore_state(&st).unwrap();
-    let near = ids_near(&sim, true, x, z);
-    let e = run_to_error(&mut sim, 1);
+    let sim = Simulation::new(scene).unwrap();
+    let k = sim.water().unwrap().len() / 2;
+    let (e, id, _) = water_edited(&sim, k, |w| w.vx[k] = f64::NAN);
     eprintln!("NaN in the velocity of water particle {id}: {e}");
-    let n = named(&e, Phase::Water).unwrap_or_else(|| panic!("no water particle named: {e}"));
-    assert!(near.contains(&n), "names water particle {n}, not one within a support of particle {id}: {e}");
     assert!(e.to_string().contains("NaN") && e.to_string().starts_with("unstable"), "{e}");
 }
 
@@ -260,7 +269,7 @@ fn nan_in_a_soil_stress_stops_with_the_phase_and_particle() {
 fn unstable_water_at_coupled_soil_is_advised_the_drained_model() {
     let mut scene = common::scene("hydrostatic.toml");
     scene.simulation.spacing_m = 0.2;
-    let mut sim = Simulation::new(scene).unwrap();
+    let sim = Simulation::new(scene).unwrap();
     let mudline = 2.0;
     let (pore, free) = {
         let w = sim.water().unwrap();
@@ -269,17 +278,8 @@ fn unstable_water_at_coupled_soil_is_advised_the_drained_model() {
         (deep, top)
     };
     for (k, pore_water) in [(pore, true), (free, false)] {
-        let mut st = sim.save_state();
-        let w = st.water.as_mut().unwrap();
-        let (id, x, z) = (w.id[k], w.x[k], w.z[k]);
-        w.rho[k] *= 1.8;
-        let mut run = Simulation::new(sim.scene().clone()).unwrap();
-        run.restore_state(&st).unwrap();
-        let near = ids_near(&run, true, x, z);
-        let e = run_to_error(&mut run, 1);
+        let (e, id, z) = water_edited(&sim, k, |w| w.rho[k] *= 1.8);
         eprintln!("water particle {id} at z = {z:.2} m compressed: {e}");
-        let n = named(&e, Phase::Water).unwrap_or_else(|| panic!("no water particle named: {e}"));
-        assert!(near.contains(&n), "names water particle {n}, not one within a support of particle {id}: {e}");
         let text = e.to_string();
         assert_eq!(text.contains("soil.drainage = \"drained\""), pore_water, "{e}");
         assert!(text.contains("simulation.cfl"), "{e}");

@@ -8,7 +8,8 @@ Runs `target/release/mudline run` on variants of examples/scenes/spudcan_*.toml
 (only soil.drainage and soil.permeability_m_s changed) and writes
 OUT/drainage_limits.md: resistance (and, for the clay, excess pore pressure one
 spacing below the tip) as means over d/D ± 0.02, each coupled value against its
-limit model, with particles and wall time per run. V = v D / cv, cv = k M / γw
+limit model (the clay's undrained model with the scene's pore fluid and with the
+coupled model's water, Kf = ρ0 cf²), with particles and wall time per run. V = v D / cv, cv = k M / γw
 with M the skeleton's constrained modulus at depth D/2 below the mudline.
 """
 
@@ -28,11 +29,14 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 MUDLINE = ROOT / "target" / "release" / "mudline"
 
 
-def variant(src, drainage, k=None):
-    """The scene's text with k changed, and the drainage model (applied by `--drainage`)."""
+def variant(src, drainage, k=None, kf=None):
+    """The scene's text with k (and the undrained pore fluid's Kf) changed, and the drainage
+    model (applied by `--drainage`)."""
     text = src.read_text()
     if k is not None:
         text = re.sub(r"(?m)^permeability_m_s = \S+", f"permeability_m_s = {k:g}", text)
+    if kf is not None:
+        text = re.sub(r"(?m)^pore_fluid_bulk_modulus_pa = \S+", f"pore_fluid_bulk_modulus_pa = {kf:.6g}", text)
     return text, drainage
 
 
@@ -105,16 +109,24 @@ def main():
         cells = " | ".join(f"{v / 1e3:.0f} ({100 * (v / a - 1):+.0f} %)" for v, a in zip(vals, ref))
         lines.append(f"| coupled | {k:g} | {consolidation_number(sand, k):.2g} | {cells} | {r['particles']} | {r['wall_s']:.0f} |")
 
+    # the coupled model's undrained limit has its own pore fluid, the weakly
+    # compressible water (Kf = ρ0 cf²), not the scene's Kf
+    kf_scene = clay["soil"]["pore_fluid_bulk_modulus_pa"]
+    kf_water = clay["water"]["density_kg_m3"] * clay["water"]["sound_speed_m_s"] ** 2
     und = run("clay_undrained", variant(clay_src, "undrained"), args.spacing, tmp)
+    und_w = run("clay_undrained_kf_water", variant(clay_src, "undrained", kf=kf_water), args.spacing, tmp)
     cou = run("clay_coupled", variant(clay_src, "coupled"), args.spacing, tmp)
     k = clay["soil"]["permeability_m_s"]
     lines += ["", f"## Clay: coupled against undrained (k = {k:g} m/s, V = {consolidation_number(clay, k):.2g})", "",
-              "| quantity | d/D | undrained | coupled | coupled / undrained |", "| --- | --- | --- | --- | --- |"]
+              f"The undrained model with the scene's pore fluid (Kf = {kf_scene:.3g} Pa) and with the coupled model's",
+              f"water (Kf = ρ0 cf² = {kf_water:.3g} Pa), the coupled model's own undrained limit.", "",
+              f"| quantity | d/D | undrained, Kf {kf_scene:.3g} Pa | undrained, Kf {kf_water:.3g} Pa | coupled | coupled / undrained (scene's Kf) | coupled / undrained (water's Kf) |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
     for what, label in [("resistance", "resistance [kPa]"), ("excess_pore_pressure_base", "excess pore pressure below the base [kPa]")]:
         for d in [0.4, 0.8]:
-            a, b = mean_at(und["series"], what, d), mean_at(cou["series"], what, d)
-            lines.append(f"| {label} | {d} | {a / 1e3:.0f} | {b / 1e3:.0f} | {b / a:.2f} |")
-    lines += ["", f"Wall time: undrained {und['wall_s']:.0f} s ({und['particles']} particles), coupled "
+            a, aw, b = (mean_at(r["series"], what, d) for r in (und, und_w, cou))
+            lines.append(f"| {label} | {d} | {a / 1e3:.0f} | {aw / 1e3:.0f} | {b / 1e3:.0f} | {b / a:.2f} | {b / aw:.2f} |")
+    lines += ["", f"Wall time: undrained {und['wall_s']:.0f} s and {und_w['wall_s']:.0f} s ({und['particles']} particles), coupled "
               f"{cou['wall_s']:.0f} s ({cou['particles']} particles).", ""]
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -374,7 +374,9 @@ fn clay_run() -> &'static VelocityRun {
     RUN.get_or_init(|| velocity_run(clay(), 24.2))
 }
 
-/// Stopped at d/D 0.48 (t = 15.5 s, then 1 s to rest).
+/// Stopped at d/D 0.48 (t = 15.5 s, then 1 s to rest). The state at rest is
+/// marginal: runs differing only by round-off hold (0.997–1.005 after 10 s) or
+/// slip once in the first second (0.937, 0.905; docs/spudcan.md "Clay at rest").
 #[test]
 fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
     let (a, b, c) = hold_run(clay(), 15.5, 10.0);

@@ -23,16 +23,11 @@ import tomllib
 
 import numpy as np
 
+from spudcan_report import read_series
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MUDLINE = ROOT / "target" / "release" / "mudline"
 SCENE = ROOT / "examples" / "scenes" / "oedometer.toml"
-G = 9.81
-
-
-def read_series(path):
-    lines = path.read_text().splitlines()
-    rows = [[float(x) for x in line.split(",")] for line in lines[1:] if line[:1].isdigit()]
-    return lines[0].split(","), np.array(rows)
 
 
 class Terzaghi:
@@ -43,15 +38,20 @@ class Terzaghi:
         e, nu, n = so["youngs_modulus_pa"], so["poisson_ratio"], so["porosity"]
         m = e * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
         kf = wa["density_kg_m3"] * wa["sound_speed_m_s"] ** 2
-        self.cv = so["permeability_m_s"] / (wa["density_kg_m3"] * G * (1 / m + n / kf))
+        gamma_w = wa["density_kg_m3"] * scene["simulation"]["gravity_m_s2"]
+        self.cv = so["permeability_m_s"] / (gamma_w * (1 / m + n / kf))
         self.b = 1 / (1 + n * m / kf)
         (z0, z1) = so["regions"][0]["z_m"]
         self.height = z1 - z0
         self.top = z1
         xs = so["regions"][0]["x_m"]
         table = np.array(scene["bodies"][0]["motion"]["table"])
-        self.load_t, self.load_q = table[:, 0], table[:, 1] / (xs[1] - xs[0])
-        self.q = self.load_q[-1]
+        load_t, load_q = table[:, 0], table[:, 1] / (xs[1] - xs[0])
+        self.q = load_q[-1]
+        # the load history as 200 steps at their mid-times (Duhamel)
+        ts = np.linspace(load_t[0], load_t[-1], 201)
+        self.dq = np.diff(np.interp(ts, load_t, load_q))
+        self.tm = 0.5 * (ts[1:] + ts[:-1])
 
     def step(self, z, t, cv):
         if t <= 0:
@@ -62,20 +62,17 @@ class Terzaghi:
         return self.b * float(np.sum(2 / a * np.sin(a * zt) * np.exp(-a * a * tv)))
 
     def u(self, z, t, cv):
-        ts = np.linspace(self.load_t[0], self.load_t[-1], 201)
-        dq = np.diff(np.interp(ts, self.load_t, self.load_q))
-        tm = 0.5 * (ts[1:] + ts[:-1])
-        return sum(d * self.step(z, t - s, cv) for d, s in zip(dq, tm))
+        return sum(d * self.step(z, t - s, cv) for d, s in zip(self.dq, self.tm))
 
 
-def cv_factor(ref, header, data, tv):
+def cv_factor(ref, series, tv):
     """(f, RMS/q at f = 1, RMS/q at the best f) at the row nearest Tv."""
-    cols = [(j, float(m.group(1)) / 100) for j, h in enumerate(header) if (m := re.match(r"excess_pore_pressure_z(\d+)", h))]
-    i = int(np.argmin(abs(data[:, 0] - tv * ref.height**2 / ref.cv)))
-    t = data[i, 0]
+    probes = [(series[h], float(m.group(1)) / 100) for h in series if (m := re.fullmatch(r"excess_pore_pressure_z(\d+)", h))]
+    i = int(np.argmin(abs(series["time"] - tv * ref.height**2 / ref.cv)))
+    t = series["time"][i]
 
     def rms(f):
-        e = [(data[i, j] - ref.u(z, t, f * ref.cv)) / ref.q for j, z in cols]
+        e = [(u[i] - ref.u(z, t, f * ref.cv)) / ref.q for u, z in probes]
         return math.sqrt(sum(x * x for x in e) / len(e))
 
     grid = np.arange(0.85, 1.15001, 0.005)
@@ -97,10 +94,10 @@ def oedometer(spacing, ratios):
             out = pathlib.Path(tmp) / f"h{r}"
             log = subprocess.run([str(MUDLINE), "run", str(scene), "--spacing", str(spacing), "--no-snapshots", "--out", str(out)], check=True, capture_output=True, text=True)
             wall = re.search(r"([\d.]+) s wall", log.stdout + log.stderr)
-            header, data = read_series(out / "series.csv")
+            series = read_series(out / "series.csv")
             cells = []
             for tv in (0.403, 0.848):
-                f, e1, ef = cv_factor(ref, header, data, tv)
+                f, e1, ef = cv_factor(ref, series, tv)
                 cells += [f"{f:.3f}", f"{e1:.4f} → {ef:.4f}"]
             print(f"| {r} | " + " | ".join(cells) + f" | {wall.group(1) if wall else '?'} |")
 
@@ -113,8 +110,8 @@ def utube(root):
     print("| Δd [m] | s [1/s] | s / (2k/L) | C [m] |")
     print("|---|---|---|---|")
     for run in sorted(root.glob("dd_*"), key=lambda p: -float(p.name[3:])):
-        _, data = read_series(run / "series.csv")
-        t, dz = data[:, 0], data[:, 1]
+        series = read_series(run / "series.csv")
+        t, dz = series["time"], series["level_difference"]
         m = t >= 5.0
         best = None
         for c in np.arange(-0.1, 0.1, 0.0005):

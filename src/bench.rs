@@ -61,7 +61,7 @@ pub fn run(opts: &BenchOptions, mut log: impl FnMut(&str)) -> Result<Vec<BenchRo
         let stages = vec![
             ("sort+lists", t.sort_s / total),
             ("prepare", t.prepare_s / total),
-            ("forces", t.rates_s / total),
+            ("forces", t.forces_s / total),
             ("contact", t.contact_s / total),
             ("drag", t.drag_s / total),
             ("strain", t.strain_s / total),

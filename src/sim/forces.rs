@@ -29,7 +29,7 @@ impl Simulation {
             let e = SoilForcesIn { ctx: &ctx, sp: params, soil: pts, ghost, shh, excess: excess_pore_pressure, ss: &nbr.ss, water: wpts.map(|w| (w, &nbr.sw)) };
             soil_forces(&e, SoilForcesOut { ax, az, drag_total, pairs: &mut self.work.soil_pairs });
         }
-        self.timers.rates_s += t0.elapsed().as_secs_f64();
+        self.timers.forces_s += t0.elapsed().as_secs_f64();
     }
 
     /// Δt = min(C h/(c + |v|), 0.25 √(h/|a|), 0.125 h² ρ/μ) over all particles.

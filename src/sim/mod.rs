@@ -61,7 +61,7 @@ use std::sync::Arc;
 pub struct StageTimers {
     pub sort_s: f64,
     pub prepare_s: f64,
-    pub rates_s: f64,
+    pub forces_s: f64,
     pub contact_s: f64,
     pub drag_s: f64,
     /// The soil's strain-rate sweep and stress rates (part of the field update).
@@ -71,7 +71,7 @@ pub struct StageTimers {
 
 impl StageTimers {
     pub fn total_s(&self) -> f64 {
-        self.sort_s + self.prepare_s + self.rates_s + self.contact_s + self.drag_s + self.strain_s + self.integrate_s
+        self.sort_s + self.prepare_s + self.forces_s + self.contact_s + self.drag_s + self.strain_s + self.integrate_s
     }
 }
 

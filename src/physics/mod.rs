@@ -6,6 +6,7 @@ pub mod drucker_prager;
 pub mod eos;
 pub mod gradient_correction;
 pub mod points;
+pub mod pore_pressure_diffusion;
 pub mod porosity;
 pub mod soil_rates;
 pub mod walls;

@@ -384,6 +384,9 @@ pub struct SoilParams {
     /// Local (Cundall) damping α of the kick [-] (0: off).
     #[serde(default)]
     pub local_damping: f64,
+    /// Undrained: δ of the excess pore pressure's diffusion [-] (0: off).
+    #[serde(default)]
+    pub undrained_diffusion: f64,
 }
 
 impl SoilParams {

@@ -437,6 +437,13 @@ pub struct SoilSection {
     /// 0 (default) switches it off (method.md §4.1).
     #[serde(default)]
     pub local_damping: f64,
+    /// Undrained: δ of the excess pore pressure's diffusion [-], 0 ≤ δ ≤ 0.1,
+    /// δ-SPH's linear form on p_e with D = δ h c_u (c_u the undrained P-wave
+    /// speed): it evens out p_e's particle-scale noise at a rate of order
+    /// δ c_u / h and leaves linear fields alone. 0 (default) switches it off;
+    /// the other drainage models do not read it (method.md §8).
+    #[serde(default)]
+    pub undrained_diffusion: f64,
     /// Artificial viscosity αΠ.
     #[serde(default = "default_soil_av")]
     pub artificial_viscosity: f64,

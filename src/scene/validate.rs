@@ -284,6 +284,7 @@ impl Scene {
                 }
             }
             range("soil.local_damping", so.local_damping, 0.0, true, 1.0, false)?;
+            range("soil.undrained_diffusion", so.undrained_diffusion, 0.0, true, 0.1, true)?;
             non_negative("soil.artificial_viscosity", so.artificial_viscosity)?;
             non_negative("soil.artificial_viscosity_beta", so.artificial_viscosity_beta)?;
             if so.regions.is_empty() {

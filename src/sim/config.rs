@@ -166,5 +166,6 @@ pub(super) fn soil_params(scene: &Scene) -> Option<SoilParams> {
             _ => 0.0,
         },
         local_damping: so.local_damping,
+        undrained_diffusion: if so.drainage == Drainage::Undrained { so.undrained_diffusion } else { 0.0 },
     })
 }

@@ -7,6 +7,7 @@ use crate::particles::Soil;
 use crate::physics::darcy_drag::{drag_kick, soil_motion_at_particles, water_motion_at_particles, DragChange, DragPairs, DragVelocities, Relative, SoilMotion};
 use crate::physics::drucker_prager::{invariants, moduli};
 use crate::physics::points::{refresh_velocities, PhasePoints};
+use crate::physics::pore_pressure_diffusion::diffuse;
 use crate::physics::soil_rates::{soil_strain_rates, SoilRatesOut, SoilStressIn};
 use crate::physics::water_rates::{density_gradient, mixture_velocity, water_continuity, ContinuityIn};
 use crate::scene::DragVelocity;
@@ -197,6 +198,15 @@ impl Simulation {
                 let floor = still.map_or(f64::NEG_INFINITY, |w| w.tait.p_min - w.pressure(*z));
                 *pe = (*pe - dt * kf * dn / (n * (1.0 - n))).max(floor);
             });
+            // then its particle-scale noise evened out (method.md §8), under the same floor
+            let delta = sp.undrained_diffusion;
+            if delta > 0.0 {
+                let lists = (&self.nbr.ss, &self.work.soil_pairs[..]);
+                diffuse(&ctx, pts, ghost, lists, &self.cfg.walls.mirrors, excess_pore_pressure, (kf, delta, dt), &mut self.work.pe_diffusion);
+                if let Some(w) = still {
+                    (&mut *excess_pore_pressure, &*z).into_par_iter().with_min_len(1024).for_each(|(pe, z)| *pe = pe.max(w.tait.p_min - w.pressure(*z)));
+                }
+            }
         }
         let dp = sp.dp;
         (porosity, sxx, szz, sxz, shh, plastic_strain).into_par_iter().enumerate().with_min_len(256).for_each(|(i, (n, a, b, c, d, ep))| {

@@ -27,7 +27,8 @@ impl Simulation {
             + wk.corr.capacity() * 24
             + wk.pair_cache.slots.capacity() * 8
             + wk.soil_pairs.capacity() * 8
-            + wk.strain_sums.capacity() * size_of::<crate::physics::soil_rates::StrainSums>();
+            + wk.strain_sums.capacity() * size_of::<crate::physics::soil_rates::StrainSums>()
+            + wk.pe_diffusion.bytes();
         let nb = &self.nbr;
         let lists = nb.ww.bytes() + nb.ss.bytes() + nb.ws.bytes() + nb.sw.bytes();
         let state = self.water.as_ref().map_or(0, |w| Water::bytes(&w.state)) + self.soil.as_ref().map_or(0, |s| Soil::bytes(&s.state));

@@ -102,6 +102,8 @@ struct Work {
     wall_sums: Vec<[f64; 3]>,
     /// The soil's strain-rate sweep sums.
     strain_sums: Vec<StrainSums>,
+    /// The undrained excess pore pressure's diffusion: gradients and rates.
+    pe_diffusion: crate::physics::pore_pressure_diffusion::DiffusionWork,
     /// Distances of the soil pairs, from the force pass to the strain rates.
     soil_pairs: SoilPairs,
 }

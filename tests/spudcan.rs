@@ -374,9 +374,10 @@ fn clay_run() -> &'static VelocityRun {
     RUN.get_or_init(|| velocity_run(clay(), 24.2))
 }
 
-/// Stopped at d/D 0.48 (t = 15.5 s, then 1 s to rest). The state at rest is
-/// marginal: runs differing only by round-off hold (0.997–1.005 after 10 s) or
-/// slip once in the first second (0.937, 0.905; docs/spudcan.md "Clay at rest").
+/// Stopped at d/D 0.48 (t = 15.5 s, then 1 s to rest). Without the scene's
+/// `soil.undrained_diffusion` runs differing only by round-off held or slipped
+/// once in the first second (0.905 after 10 s); with it six output schedules
+/// hold at 0.951–0.989 after 10 s (docs/spudcan.md "Clay at rest").
 #[test]
 fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
     let (a, b, c) = hold_run(clay(), 15.5, 10.0);
@@ -389,7 +390,7 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 /// Under the curve's force at d/D 0.3 for 90 s (the clay approaches its rest
 /// depth over about 60 s).
 #[test]
-#[ignore = "misses target: settles (3.9e-4 m/s over the last 5 s of 90) at d = 4.433 m, 0.683 m below the curve's 3.750 m (tol 0.05 D = 0.625 m)"]
+#[ignore = "misses target: settles (6.1e-4 m/s over the last 5 s of 90) at d = 4.207 m, 0.967 m below the curve's first crossing of the load at 3.240 m (a force-noise peak; the load is the curve's force at 3.750 m) (tol 0.05 D = 0.625 m)"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();
     let d = diameter(&scene);

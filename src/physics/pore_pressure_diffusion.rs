@@ -23,16 +23,22 @@ use crate::neighbours::{Neighbours, GHOST};
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// Scratch of [`diffuse`]: per particle the gradient, then the rate.
+/// Scratch of [`diffuse`]: per particle the gradient, the undrained speed
+/// and the rate; per ghost its speed and its mirrored gradient (computed once
+/// per point rather than once per pair).
 #[derive(Default)]
 pub struct DiffusionWork {
     grad: Vec<[f64; 2]>,
+    speed: Vec<f64>,
     rate: Vec<f64>,
+    ghost_grad: Vec<[f64; 2]>,
+    ghost_speed: Vec<f64>,
 }
 
 impl DiffusionWork {
     pub fn bytes(&self) -> usize {
-        self.grad.capacity() * 16 + self.rate.capacity() * 8
+        (self.grad.capacity() + self.ghost_grad.capacity()) * 16
+            + (self.speed.capacity() + self.rate.capacity() + self.ghost_speed.capacity()) * 8
     }
 }
 
@@ -64,7 +70,17 @@ pub fn diffuse(
         nx: ctx.grid.nx,
     };
     let n = soil.pts.len();
-    let DiffusionWork { grad, rate } = work;
+    let DiffusionWork {
+        grad,
+        speed,
+        rate,
+        ghost_grad,
+        ghost_speed,
+    } = work;
+    speed.clear();
+    speed.par_extend(soil.pts.par_iter().map(|p| undrained_speed(p, kf)));
+    ghost_speed.clear();
+    ghost_speed.extend(ghost.pts.iter().map(|g| undrained_speed(g, kf)));
     grad.clear();
     grad.resize(n, [0.0; 2]);
     {
@@ -113,22 +129,24 @@ pub fn diffuse(
         .for_each(|(p, g)| {
             *g = [p.m11 * g[0] + p.m12 * g[1], p.m12 * g[0] + p.m22 * g[1]];
         });
+    ghost_grad.clear();
+    ghost_grad.extend(ghost.pts.iter().map(|g| {
+        let s = grad[g.src as usize];
+        if g.mirror == u32::MAX {
+            return s;
+        }
+        let (x, z) = mirrors[g.mirror as usize].q.apply(s[0], s[1]);
+        [x, z]
+    }));
     rate.clear();
     rate.resize(n, 0.0);
     {
-        let (pe, grad) = (&*pe, &*grad);
-        let ghost_grad = |g: &SoilPoint| {
-            let s = grad[g.src as usize];
-            if g.mirror == u32::MAX {
-                return s;
-            }
-            let (x, z) = mirrors[g.mirror as usize].q.apply(s[0], s[1]);
-            [x, z]
-        };
+        let (pe, grad, speed) = (&*pe, &*grad, &*speed);
+        let (ghost_grad, ghost_speed) = (&*ghost_grad, &*ghost_speed);
         let one = |range: Range<usize>, base: usize, acc: &mut &mut [f64]| {
             for i in range {
                 let pi = &soil.pts[i];
-                let ci = undrained_speed(pi, kf);
+                let ci = speed[i];
                 let gi = grad[i];
                 let mut own = 0.0;
                 let (slot0, upper, nreal) = ss.upper_entries(i);
@@ -143,18 +161,16 @@ pub fn diffuse(
                     } else {
                         &soil.pts[j]
                     };
-                    let (pj_e, gj) = if is_ghost {
-                        (pe[pj.src as usize], ghost_grad(pj))
+                    let (pj_e, gj, cj) = if is_ghost {
+                        (pe[pj.src as usize], ghost_grad[j], ghost_speed[j])
                     } else {
-                        (pe[j], grad[j])
+                        (pe[j], grad[j], speed[j])
                     };
                     let (dx, dz) = (pi.x - pj.x, pi.z - pj.z);
                     // dx = x_i − x_j, so −½ ḡ·(x_j − x_i) = +½ ḡ·(dx, dz)
                     let psi = pj_e - pe[i] + 0.5 * ((gi[0] + gj[0]) * dx + (gi[1] + gj[1]) * dz);
                     let r2 = r * r;
-                    let s =
-                        0.5 * (ci + undrained_speed(pj, kf)) * 2.0 * psi * (-k.grad_factor(r)) * r2
-                            / (r2 + eta2);
+                    let s = 0.5 * (ci + cj) * 2.0 * psi * (-k.grad_factor(r)) * r2 / (r2 + eta2);
                     own += pj.area * s;
                     if !is_ghost {
                         acc[j - base] -= pi.area * s;

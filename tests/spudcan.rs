@@ -193,17 +193,16 @@ fn hold_run(scene: Scene, t_stop: f64, hold_s: f64) -> (Sample, Sample, Sample) 
 }
 
 /// Load control against the velocity curve: the load L is the curve's force
-/// where it passes d/D = `at_dd`, applied from the start (Newton's law with
-/// m = 1e5 kg and critical damping 2√(E D m), E the Young's modulus at the
-/// curve's depth for L), at most `speed` m/s, for `t_end` s. Returns (L, the
+/// at d/D = `at_dd`, applied from the start (Newton's law with m = 1e5 kg and
+/// critical damping 2√(E D m), E the Young's modulus at that depth), at most
+/// `speed` m/s, for `t_end` s. The curve's force is its mean over d/D ± 0.02,
+/// as in every other comparison here, so the curve carries L at `at_dd`; the
+/// first depth where the raw curve reaches L is a peak of the moving
+/// spudcan's force noise (in the clay 3.24 m against 3.75 m). Returns (L, the
 /// curve's penetration for L [m], the samples).
 fn load_control(curve: &[Sample], mut scene: Scene, at_dd: f64, speed: f64, t_end: f64) -> (f64, f64, Vec<Sample>) {
-    let k = curve.iter().position(|c| c.dd >= at_dd).expect("the curve reaches the depth");
-    let (a, b) = (curve[k - 1], curve[k]);
-    let load = a.force + (b.force - a.force) * (at_dd - a.dd) / (b.dd - a.dd);
-    let j = curve.iter().position(|c| c.force >= load).unwrap();
-    let (a, b) = (curve[j - 1], curve[j]);
-    let d_curve = a.d + (b.d - a.d) * (load - a.force) / (b.force - a.force);
+    let load = mean_over(curve, at_dd - 0.02, at_dd + 0.02, |c| c.force).0;
+    let d_curve = at_dd * diameter(&scene);
     let so = scene.soil.as_ref().unwrap();
     let e = so.youngs_modulus_pa + so.youngs_modulus_gradient_pa_m * d_curve;
     let mass = 1.0e5;
@@ -388,19 +387,21 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 }
 
 /// Under the curve's force at d/D 0.3 for 90 s (the clay approaches its rest
-/// depth over about 60 s).
+/// depth over about 60 s). Its depth drifts by < 1 mm/s at the end, but the
+/// spudcan jitters at several cm/s with the resistance's noise (±0.5 % of
+/// the load in the 0.1 s samples), where the sand's is still to 4e-4 m/s.
 #[test]
-#[ignore = "misses target: settles (6.1e-4 m/s over the last 5 s of 90) at d = 4.207 m, 0.967 m below the curve's first crossing of the load at 3.240 m (a force-noise peak; the load is the curve's force at 3.750 m) (tol 0.05 D = 0.625 m)"]
+#[ignore = "misses target: |v| up to 7.2e-2 m/s over the last 3 s of 90 (mean drift 8.8e-4 m/s) at d = 4.351 m, 0.601 m below the curve's 3.750 m (within 0.05 D = 0.625 m), load carried within 0.1 %"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();
     let d = diameter(&scene);
     let (load, d_curve, samples) = load_control(&clay_run().curve, scene, 0.3, 0.5, 90.0);
-    let (d_settled, vmax, f, v) = last_seconds(&samples, 5.0);
+    let (d_settled, vmax, f, v) = last_seconds(&samples, 3.0);
     eprintln!(
-        "clay load control: load {load:.4e} N, the curve carries it at d = {d_curve:.3} m; over the last 5 s d = {d_settled:.3} m, \
-         mean speed {v:.2e} m/s (largest sampled |v| {vmax:.2e}), resistance force {f:.4e} N"
+        "clay load control: load {load:.4e} N, the curve carries it at d = {d_curve:.3} m; over the last 3 s d = {d_settled:.3} m, \
+         largest |v| {vmax:.2e} m/s, mean speed {v:.2e} m/s, resistance force {f:.4e} N"
     );
-    assert!(v < 0.01 * 0.5, "not settled: {v:.3e} m/s on average over the last 5 s");
+    assert!(vmax < 2e-3, "not settled: |v| up to {vmax:.3e} m/s over the last 3 s (mean speed {v:.3e} m/s)");
     assert!((f - load).abs() <= 0.02 * load, "carries {f:.4e} N of the load {load:.4e} N");
     assert!((d_settled - d_curve).abs() <= 0.05 * d, "settled at d = {d_settled:.3} m, the curve carries the load at {d_curve:.3} m (tol {} m)", 0.05 * d);
 }

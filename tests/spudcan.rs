@@ -388,8 +388,10 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 
 /// Under the curve's force at d/D 0.3 for 90 s (the clay approaches its rest
 /// depth over about 60 s). Its depth drifts by < 1 mm/s at the end, but the
-/// spudcan jitters at several cm/s with the resistance's noise (±0.5 % of
-/// the load in the 0.1 s samples), where the sand's is still to 4e-4 m/s.
+/// 1e5 kg body jitters at several cm/s: the explicit Newton update overshoots
+/// against the predictor contact once the contact mass passes about twice the
+/// body's (docs/spudcan.md "Known gaps"; with 1e6 kg the force noise falls
+/// from 13 % to 0.2 % over 2 ms windows).
 #[test]
 #[ignore = "misses target: |v| up to 7.2e-2 m/s over the last 3 s of 90 (mean drift 8.8e-4 m/s) at d = 4.351 m, 0.601 m below the curve's 3.750 m (within 0.05 D = 0.625 m), load carried within 0.1 %"]
 fn clay_load_control_settles_on_the_velocity_curve() {

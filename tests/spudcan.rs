@@ -11,8 +11,9 @@
 //!   does), the resistance 1 s and 10 s later is ≥ 0.90 and ≥ 0.85 of its
 //!   value at the stop;
 //! - load control: under a constant load (the 0.2 m/s curve's force at
-//!   d/D 0.2, Newton's law, critical damping) the spudcan settles, |v| < 2 mm/s
-//!   over the last 3 s, within 0.05 D of where the velocity curve carries it;
+//!   d/D 0.2 as its mean over d/D ± 0.02, Newton's law, critical damping) the
+//!   spudcan settles, |v| < 2 mm/s over the last 3 s, within 0.05 D of where
+//!   the velocity curve carries it;
 //! - rate independence: dry sand (no water) at 0.05, 0.1 and 0.2 m/s carries
 //!   the same mean resistance over d/D 0.15–0.25 within 5 %.
 //!
@@ -20,8 +21,8 @@
 //! - at rest: stopped at d/D 0.48 (1 s deceleration), resistance ≥ 0.90 / 0.85
 //!   of its value at the stop after 1 s / 10 s, excess pore pressure below the
 //!   base ≥ 0.80 after 10 s;
-//! - load control settles within 90 s (mean speed < 1 % of 0.5 m/s over the
-//!   last 5 s, the load carried within 2 %) within 0.05 D of the velocity curve;
+//! - load control settles within 90 s (|v| < 2 mm/s over the last 3 s, the
+//!   load carried within 2 %) within 0.05 D of the velocity curve;
 //! - rate independence: resistance and excess pore pressure at d/D 0.4 and 0.8
 //!   at 0.2 against 0.5 m/s within 10 %;
 //! - pull-out (1 m/s from d/D 0.2): the pore water's suction stops at

@@ -388,13 +388,11 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 }
 
 /// Under the curve's force at d/D 0.3 for 90 s (the clay approaches its rest
-/// depth over about 60 s). Its depth drifts by < 1 mm/s at the end, but the
-/// 1e5 kg body jitters at several cm/s: the explicit Newton update overshoots
-/// against the predictor contact once the contact mass passes about twice the
-/// body's (docs/spudcan.md "Known gaps"; with 1e6 kg the force noise falls
-/// from 13 % to 0.2 % over 2 ms windows).
+/// depth over about 60 s). The 1e5 kg body is lighter than half its contact
+/// mass; the averaged added mass of the Newton update (method.md §4.4) damps
+/// its step-scale ringing (|v| up to 7.2e-2 m/s without it), not all of it.
 #[test]
-#[ignore = "misses target: |v| up to 7.2e-2 m/s over the last 3 s of 90 (mean drift 8.8e-4 m/s) at d = 4.351 m, 0.601 m below the curve's 3.750 m (within 0.05 D = 0.625 m), load carried within 0.1 %"]
+#[ignore = "misses target: |v| up to 1.6e-2 m/s over the last 3 s of 90 (mean drift 2.3e-3 m/s) at d = 4.203 m, 0.453 m below the curve's 3.750 m (within 0.05 D = 0.625 m), load carried within 0.1 %"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();
     let d = diameter(&scene);

@@ -489,6 +489,8 @@ fn check_body(k: usize, b: &Body, r: &Body, vmax: f64, nparticles: usize, sim: &
         && b.contact_mass_kg >= 0.0
         && b.near_mass_kg.is_finite()
         && b.near_mass_kg >= 0.0
+        && b.added_mass_kg.is_finite()
+        && b.added_mass_kg >= 0.0
         && b.impulse_time_s.is_finite()
         && b.impulse_time_s >= 0.0;
     if !finite {

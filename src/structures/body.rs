@@ -14,6 +14,12 @@ pub enum Motion {
     Load { table: Vec<[f64; 2]>, method: LoadMethod, gain: f64, mass_kg: f64, damping_n_s_m: f64, max_speed_m_s: f64 },
 }
 
+/// Kicks over which a Newton body's added mass follows its contact mass: long
+/// against the step-scale ringing it damps (so it does not follow it and bias
+/// the carried load), short against the seconds over which a penetrating
+/// spudcan's contact grows.
+pub const ADDED_MASS_KICKS: f64 = 50.0;
+
 /// Spudcan dimensions kept for the penetration outputs.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct SpudcanDims {
@@ -59,6 +65,10 @@ pub struct Body {
     pub near_mass_kg: f64,
     /// Particles in contact at the last evaluation.
     pub contact_count: usize,
+    /// The contact mass averaged over the last ADDED_MASS_KICKS kicks, added to a
+    /// Newton body's inertia against the predictor contact [kg].
+    #[serde(default)]
+    pub added_mass_kg: f64,
     /// Contact impulse [N s] and time [s] accumulated since the current
     /// `advance_to` began: penalty contact transfers momentum in spikes (a ring
     /// particle in contact for one step gives mega-newtons), so reported forces
@@ -130,8 +140,22 @@ impl Body {
                     }
                     LoadMethod::Newton => {
                         let v = self.velocity_m_s[1];
-                        // semi-implicit damping: stable for any damping coefficient
-                        (v + kick_s * up / mass_kg) / (1.0 + kick_s * damping_n_s_m / mass_kg)
+                        // The predictor normal makes the touching particles follow the body
+                        // over a kick, so the reaction answers a change of its velocity with
+                        // about −m_c/τ: explicit, a body lighter than half its contact mass
+                        // rings at the step scale (method.md §4.4). Taking an added mass m_a
+                        // in the kick damps that; m_a is the contact mass averaged over
+                        // many kicks, so the momentum it adds over a step-scale swing sums
+                        // to nothing and the steady state stays c v = F − L. The damping is
+                        // implicit too: stable for any coefficient.
+                        let ma = if self.normal == super::contact::Normal::Predictor {
+                            self.added_mass_kg += (self.contact_mass_kg - self.added_mass_kg) / ADDED_MASS_KICKS;
+                            self.added_mass_kg
+                        } else {
+                            0.0
+                        };
+                        let m = mass_kg + ma;
+                        (v + kick_s * up / m) / (1.0 + kick_s * damping_n_s_m / m)
                     }
                 };
                 self.velocity_m_s = [0.0, vz.clamp(-max_speed_m_s, *max_speed_m_s)];

@@ -65,6 +65,7 @@ fn body(b: &BodySection, axi: bool) -> Body {
         force_water_n: [0.0, 0.0],
         contact_mass_kg: 0.0,
         near_mass_kg: 0.0,
+        added_mass_kg: 0.0,
         contact_count: 0,
         impulse_ns: [0.0, 0.0],
         impulse_time_s: 0.0,

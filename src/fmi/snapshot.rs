@@ -35,7 +35,7 @@ use serde::Serialize;
 /// Serialized FMU states start with this tag.
 pub const STATE_MAGIC: &[u8; 8] = b"MUDLFMU\x03";
 /// Version of the byte form and of the payload's layout.
-pub const STATE_FORMAT: u32 = 3;
+pub const STATE_FORMAT: u32 = 4;
 
 /// The byte form of `value` for an FMU with this GUID.
 pub fn to_bytes<T: Serialize>(value: &T, guid: &str) -> Result<Vec<u8>, String> {

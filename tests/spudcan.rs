@@ -11,9 +11,10 @@
 //!   does), the resistance 1 s and 10 s later is ≥ 0.90 and ≥ 0.85 of its
 //!   value at the stop;
 //! - load control: under a constant load (the 0.2 m/s curve's force at
-//!   d/D 0.2 as its mean over d/D ± 0.02, Newton's law, critical damping) the
-//!   spudcan settles, |v| < 2 mm/s over the last 3 s, within 0.05 D of where
-//!   the velocity curve carries it;
+//!   d/D 0.2 as its mean over d/D ± 0.02, Newton's law for the load's dead
+//!   weight, m = L/g, critical damping) the spudcan settles within 40 s,
+//!   |v| < 2 mm/s over the last 3 s, within 0.05 D of where the velocity
+//!   curve carries it;
 //! - rate independence: dry sand (no water) at 0.05, 0.1 and 0.2 m/s carries
 //!   the same mean resistance over d/D 0.15–0.25 within 5 %.
 //!
@@ -21,8 +22,8 @@
 //! - at rest: stopped at d/D 0.48 (1 s deceleration), resistance ≥ 0.90 / 0.85
 //!   of its value at the stop after 1 s / 10 s, excess pore pressure below the
 //!   base ≥ 0.80 after 10 s;
-//! - load control settles within 90 s (|v| < 2 mm/s over the last 3 s, the
-//!   load carried within 2 %) within 0.05 D of the velocity curve;
+//! - load control (m = L/g) settles within 90 s (|v| < 2 mm/s over the last
+//!   3 s, the load carried within 2 %) within 0.05 D of the velocity curve;
 //! - rate independence: resistance and excess pore pressure at d/D 0.4 and 0.8
 //!   at 0.2 against 0.5 m/s within 10 %;
 //! - pull-out (1 m/s from d/D 0.2): the pore water's suction stops at
@@ -194,8 +195,9 @@ fn hold_run(scene: Scene, t_stop: f64, hold_s: f64) -> (Sample, Sample, Sample) 
 }
 
 /// Load control against the velocity curve: the load L is the curve's force
-/// at d/D = `at_dd`, applied from the start (Newton's law with m = 1e5 kg and
-/// critical damping 2√(E D m), E the Young's modulus at that depth), at most
+/// at d/D = `at_dd`, applied from the start (Newton's law with m = L/g, the
+/// mass of the dead weight a preload is, and critical damping 2√(E D m), E
+/// the Young's modulus at that depth), at most
 /// `speed` m/s, for `t_end` s. The curve's force is its mean over d/D ± 0.02,
 /// as in every other comparison here, so the curve carries L at `at_dd`; the
 /// first depth where the raw curve reaches L is a peak of the moving
@@ -206,7 +208,8 @@ fn load_control(curve: &[Sample], mut scene: Scene, at_dd: f64, speed: f64, t_en
     let d_curve = at_dd * diameter(&scene);
     let so = scene.soil.as_ref().unwrap();
     let e = so.youngs_modulus_pa + so.youngs_modulus_gradient_pa_m * d_curve;
-    let mass = 1.0e5;
+    // the preload is a dead weight: the body is the mass whose weight is L
+    let mass = load / scene.simulation.gravity_m_s2;
     scene.bodies[0].motion = MotionSection::Load {
         table: vec![[0.0, load]],
         method: LoadMethod::Newton,
@@ -330,7 +333,7 @@ fn sand_holds_its_resistance_at_rest() {
 fn sand_load_control_settles_on_the_velocity_curve() {
     let scene = sand();
     let d = diameter(&scene);
-    let (load, d_curve, samples) = load_control(&sand_run().curve, scene, 0.2, 0.2, 25.0);
+    let (load, d_curve, samples) = load_control(&sand_run().curve, scene, 0.2, 0.2, 40.0);
     let (d_settled, vmax, f, v) = last_seconds(&samples, 3.0);
     eprintln!(
         "sand load control: load {load:.4e} N, the curve carries it at d = {d_curve:.3} m; over the last 3 s d = {d_settled:.3} m, \
@@ -388,11 +391,11 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 }
 
 /// Under the curve's force at d/D 0.3 for 90 s (the clay approaches its rest
-/// depth over about 60 s). The 1e5 kg body is lighter than half its contact
-/// mass; the averaged added mass of the Newton update (method.md §4.4) damps
-/// its step-scale ringing (|v| up to 7.2e-2 m/s without it), not all of it.
+/// depth over about 60 s). The body is the load's dead weight, m = L/g =
+/// 1.54e6 kg; a 1e5 kg body is lighter than half its contact mass and, with
+/// the averaged added mass of the Newton update (method.md §4.4), still
+/// swings at up to 1.6e-2 m/s (docs/spudcan.md "Load control").
 #[test]
-#[ignore = "misses target: |v| up to 1.6e-2 m/s over the last 3 s of 90 (mean drift 2.3e-3 m/s) at d = 4.203 m, 0.453 m below the curve's 3.750 m (within 0.05 D = 0.625 m), load carried within 0.1 %"]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();
     let d = diameter(&scene);

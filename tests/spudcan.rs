@@ -17,6 +17,8 @@
 //!   curve carries it;
 //! - rate independence: dry sand (no water) at 0.05, 0.1 and 0.2 m/s carries
 //!   the same mean resistance over d/D 0.15–0.25 within 5 %.
+//!   The shipped drained sand at 0.05 against 0.2 m/s over d/D 0.12–0.28,
+//!   within 5 % (ignored: it misses).
 //!
 //! Clay, Δd = 0.5 m, 0.5 m/s:
 //! - at rest: stopped at d/D 0.48 (1 s deceleration), resistance ≥ 0.90 / 0.85
@@ -363,6 +365,23 @@ fn dry_sand_resistance_is_rate_independent() {
         .collect();
     let (lo, hi) = means.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &(_, m)| (lo.min(m), hi.max(m)));
     assert!(hi <= 1.05 * lo, "mean resistances {:?} kPa differ by {:.1} %", means.iter().map(|m| (m.0, (m.1 / 1e3).round())).collect::<Vec<_>>(), 100.0 * (hi / lo - 1.0));
+}
+
+/// The shipped (drained, submerged) sand at 0.05 against 0.2 m/s: the mean
+/// resistance over d/D 0.12–0.28 within 5 %, the dry test's tolerance.
+#[test]
+#[ignore = "misses target: 355 kPa at 0.05 m/s against 384 kPa at 0.2 m/s (−7.5 %; Δd 0.5 m), target within 5 % (docs/spudcan.md, Results)"]
+fn drained_sand_resistance_is_rate_independent() {
+    let fast = mean_over(&sand_run().curve, 0.12, 0.28, |c| c.q);
+    let mut scene = sand();
+    set_speed(&mut scene, 0.05);
+    let slow = mean_over(&velocity_run(scene, SAND_END_S * 0.2 / 0.05).curve, 0.12, 0.28, |c| c.q);
+    eprintln!(
+        "drained sand, mean resistance over d/D 0.12–0.28: {:.0} kPa at 0.2 m/s ({} samples), {:.0} kPa at 0.05 m/s ({} samples), {:+.1} %",
+        fast.0 / 1e3, fast.1, slow.0 / 1e3, slow.1, 100.0 * (slow.0 / fast.0 - 1.0)
+    );
+    assert!(fast.1 >= 5 && slow.1 >= 5, "too few samples: {} and {}", fast.1, slow.1);
+    assert!((slow.0 / fast.0 - 1.0).abs() <= 0.05, "{:.0} kPa at 0.05 m/s against {:.0} kPa at 0.2 m/s", slow.0 / 1e3, fast.0 / 1e3);
 }
 
 // ---- clay ------------------------------------------------------------------

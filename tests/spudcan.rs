@@ -3,7 +3,8 @@
 //! (`spudcan_clay.toml`, Case 2), and the paper's two-phase mixture of the
 //! clay (`--drainage coupled`).
 //!
-//! Sand, Δd = 0.5 m (0.25 m for the rise and the ISO band), 0.2 m/s:
+//! Sand, Δd = 0.5 m (0.25 m for the rise, the ISO band and the drained rate
+//! test), 0.2 m/s:
 //! - the resistance rises with depth (bins of d/D 0.05 on [0, 0.3]) and lies
 //!   in the ISO 19905-1 band [q(φ − 5°), q(φ)] at d/D 0.25–0.30;
 //! - no particle enters the spudcan; every particle's mass is kept;
@@ -18,7 +19,7 @@
 //! - rate independence: dry sand (no water) at 0.05, 0.1 and 0.2 m/s carries
 //!   the same mean resistance over d/D 0.15–0.25 within 5 %.
 //!   The shipped drained sand at 0.05 against 0.2 m/s over d/D 0.12–0.28,
-//!   within 5 % (ignored: it misses).
+//!   within 5 % at Δd 0.25 m, the difference falling from Δd 0.5 m.
 //!
 //! Clay, Δd = 0.5 m, 0.5 m/s:
 //! - at rest: stopped at d/D 0.48 (1 s deceleration), resistance ≥ 0.90 / 0.85
@@ -368,20 +369,30 @@ fn dry_sand_resistance_is_rate_independent() {
 }
 
 /// The shipped (drained, submerged) sand at 0.05 against 0.2 m/s: the mean
-/// resistance over d/D 0.12–0.28 within 5 %, the dry test's tolerance.
+/// resistance over d/D 0.12–0.28 within 5 % at Δd 0.25 m (the dry test's
+/// tolerance), and the difference falling from Δd 0.5 m, where the slower run
+/// carries 7.5 % less (docs/spudcan.md, Results).
 #[test]
-#[ignore = "misses target: 355 kPa at 0.05 m/s against 384 kPa at 0.2 m/s (−7.5 %; Δd 0.5 m), target within 5 % (docs/spudcan.md, Results)"]
 fn drained_sand_resistance_is_rate_independent() {
-    let fast = mean_over(&sand_run().curve, 0.12, 0.28, |c| c.q);
-    let mut scene = sand();
-    set_speed(&mut scene, 0.05);
-    let slow = mean_over(&velocity_run(scene, SAND_END_S * 0.2 / 0.05).curve, 0.12, 0.28, |c| c.q);
-    eprintln!(
-        "drained sand, mean resistance over d/D 0.12–0.28: {:.0} kPa at 0.2 m/s ({} samples), {:.0} kPa at 0.05 m/s ({} samples), {:+.1} %",
-        fast.0 / 1e3, fast.1, slow.0 / 1e3, slow.1, 100.0 * (slow.0 / fast.0 - 1.0)
-    );
-    assert!(fast.1 >= 5 && slow.1 >= 5, "too few samples: {} and {}", fast.1, slow.1);
-    assert!((slow.0 / fast.0 - 1.0).abs() <= 0.05, "{:.0} kPa at 0.05 m/s against {:.0} kPa at 0.2 m/s", slow.0 / 1e3, fast.0 / 1e3);
+    let slow_run = |dd: f64| {
+        let mut scene = scene("spudcan_sand.toml", dd);
+        set_speed(&mut scene, 0.05);
+        velocity_run(scene, SAND_END_S * 0.2 / 0.05).curve
+    };
+    let change = |dd: f64, fast: &[Sample]| {
+        let (a, na) = mean_over(fast, 0.12, 0.28, |c| c.q);
+        let (b, nb) = mean_over(&slow_run(dd), 0.12, 0.28, |c| c.q);
+        assert!(na >= 5 && nb >= 5, "too few samples at Δd {dd} m: {na} and {nb}");
+        eprintln!(
+            "drained sand at Δd {dd} m, mean resistance over d/D 0.12–0.28: {:.0} kPa at 0.2 m/s ({na} samples), {:.0} kPa at 0.05 m/s ({nb}), {:+.1} %",
+            a / 1e3, b / 1e3, 100.0 * (b / a - 1.0)
+        );
+        b / a - 1.0
+    };
+    let coarse = change(SAND_DD, &sand_run().curve);
+    let fine = change(SAND_RISE_DD, &sand_fine_run().curve);
+    assert!(fine.abs() <= 0.05, "at Δd {SAND_RISE_DD} m the 0.05 m/s run differs by {:+.1} %", 100.0 * fine);
+    assert!(fine.abs() < coarse.abs(), "the difference did not fall as Δd halved: {:+.1} % → {:+.1} %", 100.0 * coarse, 100.0 * fine);
 }
 
 // ---- clay ------------------------------------------------------------------

@@ -73,7 +73,7 @@
       <Real unit="m" start="12.5"/>
     </ScalarVariable>
     <!-- 4 -->
-    <ScalarVariable name="spudcan_mass" valueReference="4" description="Mass of the spudcan in load control (Newton&apos;s law); a spudcan lighter than about half the soil it touches rings at the step scale, and a dead-weight preload is the load&apos;s mass, load / g (scene key bodies[spudcan].motion.mass_kg)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="spudcan_mass" valueReference="4" description="Mass of the spudcan in load control (Newton&apos;s law); a spudcan lighter than the soil it touches swings at the step scale, and a dead-weight preload is the load&apos;s mass, load / g (scene key bodies[spudcan].motion.mass_kg)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="100000"/>
     </ScalarVariable>
     <!-- 5 -->

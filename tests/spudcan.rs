@@ -422,9 +422,9 @@ fn clay_holds_its_resistance_and_pore_pressure_at_rest() {
 
 /// Under the curve's force at d/D 0.3 for 90 s (the clay approaches its rest
 /// depth over about 60 s). The body is the load's dead weight, m = L/g =
-/// 1.54e6 kg; a 1e5 kg body is lighter than half its contact mass and, with
-/// the averaged added mass of the Newton update (method.md §4.4), still
-/// swings at up to 1.6e-2 m/s (docs/spudcan.md "Load control").
+/// 1.54e6 kg; a 1e5 kg body is lighter than the 1.1–1.5e5 kg of clay it
+/// touches and, with the averaged added mass of the Newton update (method.md
+/// §4.4), still swings at up to 1.6e-2 m/s (docs/spudcan.md "Load control").
 #[test]
 fn clay_load_control_settles_on_the_velocity_curve() {
     let scene = clay();

@@ -251,7 +251,7 @@ pub const VARIABLES: &[Variable] = &[
     var!(Diameter, "diameter", 3, Real, Parameter, Fixed, Some("m"), None, None, Some("bodies[spudcan].shape.diameter_m"),
         "Spudcan diameter; the spudcan's heights and leg radius are scaled in proportion"),
     var!(SpudcanMass, "spudcan_mass", 4, Real, Parameter, Fixed, Some("kg"), None, None, Some("bodies[spudcan].motion.mass_kg"),
-        "Mass of the spudcan in load control (Newton's law); a spudcan lighter than about half the soil it touches rings at the step scale, and a dead-weight preload is the load's mass, load / g"),
+        "Mass of the spudcan in load control (Newton's law); a spudcan lighter than the soil it touches swings at the step scale, and a dead-weight preload is the load's mass, load / g"),
     var!(SpudcanDampingRatio, "spudcan_damping_ratio", 15, Real, Parameter, Fixed, None, Some(0.0), None, Some("bodies[spudcan].motion.damping_n_s_m"),
         "Damping of the spudcan in load control (Newton's law) as a fraction of critical damping 2 sqrt(E D m) of spudcan_mass against the soil's elastic stiffness youngs_modulus x diameter; start: the scene's damping over that, or 1 when the scene gives none"),
     var!(FrictionAngle, "friction_angle", 5, Real, Parameter, Fixed, Some("deg"), Some(0.0), Some(90.0), Some("soil.friction_angle_deg"),

@@ -142,8 +142,9 @@ impl Body {
                         let v = self.velocity_m_s[1];
                         // The predictor normal makes the touching particles follow the body
                         // over a kick, so the reaction answers a change of its velocity with
-                        // about −m_c/τ: explicit, a body lighter than half its contact mass
-                        // rings at the step scale (method.md §4.4). Taking an added mass m_a
+                        // about −m_c/τ: explicit, a body lighter than its contact mass
+                        // alternates and one lighter than half of it rings at the step
+                        // scale (method.md §4.4). Taking an added mass m_a
                         // in the kick damps that; m_a is the contact mass averaged over
                         // many kicks, so the momentum it adds over a step-scale swing sums
                         // to nothing and the steady state stays c v = F − L. The damping is

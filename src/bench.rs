@@ -47,14 +47,10 @@ pub fn run(opts: &BenchOptions, mut log: impl FnMut(&str)) -> Result<Vec<BenchRo
         let mut sim = Simulation::new(sc).map_err(|e| e.to_string())?;
         let variant = format!("{threads} thread{}", if threads == 1 { "" } else { "s" });
         log(&format!("{variant}: {} particles, {} warm-up + {} timed steps", sim.particle_count(), opts.warmup, opts.steps));
-        for _ in 0..opts.warmup {
-            sim.step(None).map_err(|e| e.to_string())?;
-        }
+        sim.run_steps(opts.warmup).map_err(|e| e.to_string())?;
         sim.reset_timers();
         let t0 = Instant::now();
-        for _ in 0..opts.steps {
-            sim.step(None).map_err(|e| e.to_string())?;
-        }
+        sim.run_steps(opts.steps).map_err(|e| e.to_string())?;
         let wall_s = t0.elapsed().as_secs_f64();
         let t = sim.timers();
         let total = t.total_s().max(1e-12);

@@ -3,12 +3,12 @@
 //! Φ = h v_ij · x_ij / (|x_ij|² + 0.01 h²).
 
 /// Π_ij [m⁵/(kg s²)·…] in the units of p/ρ², so it adds to σ/ρ² terms.
+/// Branch-free, as [`monaghan_inv`]: on recession Φ = 0 and Π = +0 exactly,
+/// the value the early return gave.
 #[inline(always)]
 pub fn monaghan(alpha: f64, beta: f64, h: f64, c_mean: f64, rho_mean: f64, vdotx: f64, r2: f64) -> f64 {
-    if vdotx >= 0.0 {
-        return 0.0;
-    }
-    let phi = h * vdotx / (r2 + 0.01 * h * h);
+    let approach = if vdotx >= 0.0 { 0.0 } else { vdotx };
+    let phi = h * approach / (r2 + 0.01 * h * h);
     (-alpha * c_mean * phi + beta * phi * phi) / rho_mean
 }
 

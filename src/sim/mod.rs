@@ -188,10 +188,23 @@ impl Simulation {
         }
     }
 
+    /// Takes `n` CFL steps (the benchmark's loop), on the pool once for all of them.
+    pub fn run_steps(&mut self, n: u64) -> Result<(), StepError> {
+        let pool = self.pool.clone();
+        pool.install(|| (0..n).try_for_each(|_| self.step_inner(None).map(|_| ())))
+    }
+
     /// Advances exactly to `t_end_s` in CFL-limited steps; the last steps are
     /// evened out so none is much shorter than the others.
     /// Contact forces reported by probes are averaged over this interval.
+    /// The steps run on the pool in one call: handing each step to it
+    /// separately blocks the caller's thread and wakes a worker every step.
     pub fn advance_to(&mut self, t_end_s: f64) -> Result<(), StepError> {
+        let pool = self.pool.clone();
+        pool.install(|| self.advance_to_inner(t_end_s))
+    }
+
+    fn advance_to_inner(&mut self, t_end_s: f64) -> Result<(), StepError> {
         if self.clock.time_s < t_end_s {
             for b in &mut self.bodies {
                 b.impulse_ns = [0.0, 0.0];
@@ -207,7 +220,7 @@ impl Simulation {
             let cfl = if self.clock.dt_cfl_s > 0.0 { self.clock.dt_cfl_s } else { remaining };
             let n = (remaining / cfl).ceil().max(1.0);
             let dt = if n <= 1.0 { remaining } else { remaining / n };
-            let taken = self.step(Some(dt))?;
+            let taken = self.step_inner(Some(dt))?;
             if n <= 1.0 && taken >= remaining * (1.0 - 1e-12) {
                 self.clock.time_s = t_end_s;
             }

@@ -158,7 +158,6 @@ fn oedometer_coarse_within_3_percent() {
 
 /// Convergence: the oedometer error falls when Δd is halved from 0.1 to 0.05 m.
 #[test]
-#[ignore = "misses target: error 0.0179 → 0.0303 of q from Δd 0.1 to 0.05 m (0.0196 at 0.025 m), target: falls (early-time excess in the top 15 cm at Tv = 0.126)"]
 fn oedometer_error_falls_as_spacing_halves() {
     let (coarse, fine) = (oedometer(0.1), oedometer(0.05));
     let p = mudline::verify::observed_order(coarse.errors[0], fine.errors[0], 0.1, 0.05);

@@ -117,6 +117,9 @@ pub struct WaterPoint {
     pub gz: f64,
     /// Pressure p̃ [Pa].
     pub p: f64,
+    /// Shepard mean of p̃ over the water around the particle [Pa]: the water
+    /// side of the pore-pressure coupling (`water_rates::coupling`).
+    pub p_shepard: f64,
     /// Drag coefficient per volume K = n² ρ̃f g / k (0 outside soil) [kg/(m³ s)].
     pub k_drag: f64,
     /// Σ over real soil of A W (drag normalisation).

@@ -140,6 +140,52 @@ pub fn soil_water_cover(ctx: &Ctx, water: PhasePoints<WaterPoint>, (x, z): (&[f6
     });
 }
 
+/// Shepard mean of the pressure around each real water particle, itself and
+/// its ghosts included, of the part above the still water's hydrostatic p̂:
+/// p̂(z_a) + Σ_b A_b W_ab (p̃_b − p̂_b) / Σ_b A_b W_ab. The pore-pressure
+/// coupling takes it on the water side as the soil side takes p̄_i, so both
+/// ends of a coupling pair see a smoothed field: with the particle's own p̃_a
+/// an odd–even pattern of the pore pressure, which the kernel gradient cannot
+/// see, turned into a force wherever the soil around the water particle is
+/// one-sided (the mudline). p̂ is taken out so that a kernel cut by a body or
+/// a free surface does not shift the hydrostatic part (a plain Shepard mean
+/// of ρ̃ g (L − z) there is off by ρ̃ g times the offset of the kernel's
+/// centroid). Free water (n = 1, which the coupling multiplies by 1 − n = 0)
+/// keeps its own p̃. `hydro` is scratch for p̂ at the real points and ghosts.
+pub fn water_pressure_shepard(
+    ctx: &Ctx,
+    water: PhasePoints<WaterPoint>,
+    list: &Neighbours,
+    still: &super::eos::StillWater,
+    hydro: (&mut Vec<f64>, &mut Vec<f64>),
+    out: &mut [f64],
+) {
+    let k = ctx.kernel;
+    let (r2max, w0) = (k.support_sq, k.w(0.0));
+    let (pts, ghosts) = (&water.real.pts, &water.ghost.pts);
+    let (hr, hg) = hydro;
+    hr.resize(pts.len(), 0.0);
+    hg.resize(ghosts.len(), 0.0);
+    hr.par_iter_mut().zip(pts.par_iter()).with_min_len(1024).for_each(|(h, p)| *h = still.pressure(p.z));
+    hg.par_iter_mut().zip(ghosts.par_iter()).with_min_len(1024).for_each(|(h, p)| *h = still.pressure(p.z));
+    let (hr, hg) = (&hr[..], &hg[..]);
+    out.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, o)| {
+        let pa = &pts[a];
+        if pa.n == 1.0 {
+            *o = pa.p;
+            return;
+        }
+        let own = pa.area * w0;
+        let (mut all, mut psum) = (own, own * (pa.p - hr[a]));
+        list.each(a, pts, ghosts, [pa.x, pa.z], r2max, |j, ghost, pb, _, _, r2| {
+            let w = pb.area * k.w(r2.sqrt());
+            all += w;
+            psum += w * (pb.p - if ghost { hg[j] } else { hr[j] });
+        });
+        *o = hr[a] + psum / all;
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::floored_inverse;

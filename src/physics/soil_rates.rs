@@ -4,8 +4,8 @@
 //! (1/η_i) Σ_j A_j (T_i + T_j)·∇W − Σ_j m_j Π/w̄ ∇W − σ'_θθ/(ρ r) e_r + g with
 //! T = w σ' and η = w ρ (the m/η² form is poor near the axis, where η ∝ r), and the
 //! pore-pressure force ≈ −(1 − n)∇p̃ as the opposite of the water's coupling pairs
-//! (`water_rates::coupling`). The difference form (p̄_i the water
-//! pressure interpolated at i) matters: with p̃_a alone a uniform pressure pushes
+//! (`water_rates::coupling`). The difference form (p̄_i and p̄_a the water
+//! pressure interpolated at i and at a) matters: with p̄_a alone a uniform pressure pushes
 //! each soil particle off the water particle it sits on (the Shepard sum peaks
 //! there) and the lattices separate where the pore pressure is high. The water
 //! loop also sums the pair drag coefficients.

@@ -8,8 +8,9 @@
 //! (A = m/(wρ); the volume form stays consistent where the apparent density
 //! jumps from n ρ̃ to ρ̃ at the mudline, where m/ρ² forms create spurious forces), plus
 //! +(1 − n_a)∇p̃ from the soil pairs,
-//! F_{a←i} = w̄ A_a A_i (1 − n_a) (p̄_i − p̃_a) G_a ∇_a W_ai, whose opposite the soil
-//! receives (every pair conserves momentum). G_a, the inverse soil moment matrix
+//! F_{a←i} = w̄ A_a A_i (1 − n_a) (p̄_i − p̄_a) G_a ∇_a W_ai (p̄ the Shepard means of the
+//! pore pressure at i and at a), whose opposite the soil receives (every pair
+//! conserves momentum). G_a, the inverse soil moment matrix
 //! around a, makes Σ_i F_{a←i} = A_a (1 − n_a)∇p̃ exactly, also where the soil's
 //! kernel is cut at the mudline; with a plain sum the water there is left with
 //! an unbalanced 0.75 g. Continuum-equal to the paper's −∇(np̃) + p̃∇n.
@@ -36,7 +37,7 @@ use rayon::prelude::*;
 #[inline(always)]
 pub fn coupling(ctx: &Ctx, pa: &WaterPoint, pi: &SoilPoint, gx: f64, gz: f64) -> (f64, f64) {
     let wbar = if ctx.axisymmetric { 0.5 * (pa.w + pi.w) } else { 1.0 };
-    let s = wbar * (1.0 - pa.n) * (pi.p_bar - pa.p);
+    let s = wbar * (1.0 - pa.n) * (pi.p_bar - pa.p_shepard);
     (s * (pa.g11 * gx + pa.g12 * gz), s * (pa.g12 * gx + pa.g22 * gz))
 }
 

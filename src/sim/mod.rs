@@ -80,6 +80,8 @@ impl StageTimers {
 struct Work {
     f64s: Vec<f64>,
     f64s2: Vec<f64>,
+    /// p̂ at the water ghosts (the coupling's Shepard pressure).
+    ghost_hydro: Vec<f64>,
     u32s: Vec<u32>,
     /// Particles leaving through an open edge in this step's drift.
     leaving: Vec<usize>,

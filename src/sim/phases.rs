@@ -107,6 +107,7 @@ impl WaterPhase {
                 rho,
                 rho_i,
                 p,
+                p_shepard: p,
                 n,
                 pw: wr * p,
                 ap: if p < 0.0 { eps * wr * p.abs() } else { 0.0 },

@@ -3,7 +3,7 @@
 use super::{Simulation, StepError};
 use crate::particles::Water;
 use crate::physics::points::PhasePoints;
-use crate::physics::porosity::{soil_water_cover, water_porosity, WaterPorosityOut};
+use crate::physics::porosity::{soil_water_cover, water_porosity, water_pressure_shepard, WaterPorosityOut};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -22,6 +22,7 @@ impl Simulation {
             w.pack(&ctx, permeability);
         }
         self.refresh_water_ghosts();
+        self.water_pressure_shepard();
         self.soil_pore_pressure();
         self.timers.prepare_s += t0.elapsed().as_secs_f64();
         Ok(())
@@ -86,6 +87,29 @@ impl Simulation {
             }
         });
         walls.wall_particle_fields(real, &mut w.ghost.pts, &self.nbr.ww, &self.cfg.kernel, &mirror, &mut self.work.wall_sums);
+    }
+
+    /// Soil with water particles: the Shepard mean of the pore pressure at
+    /// each water particle (the coupling's water side); at its mirror ghosts
+    /// the source's plus the ghost's own offset in pressure (the walls'
+    /// hydrostatic increment), at wall particles their interpolated pressure.
+    fn water_pressure_shepard(&mut self) {
+        let (Some(w), Some(_)) = (&mut self.water, &self.soil) else { return };
+        let ctx = self.cfg.ctx();
+        let still = w.params.background(self.cfg.gravity);
+        let (smooth, hydro) = (&mut self.work.f64s2, (&mut self.work.f64s, &mut self.work.ghost_hydro));
+        smooth.resize(w.pts.pts.len(), 0.0);
+        water_pressure_shepard(&ctx, PhasePoints { real: &w.pts, ghost: &w.ghost }, &self.nbr.ww, &still, hydro, smooth);
+        w.pts.pts.par_iter_mut().zip(smooth.par_iter()).with_min_len(1024).for_each(|(p, &s)| p.p_shepard = s);
+        let (real, walls) = (&w.pts.pts, &self.cfg.walls);
+        w.ghost.pts.par_iter_mut().with_min_len(1024).for_each(|g| {
+            g.p_shepard = if walls.is_wall_particle(g.mirror) {
+                g.p
+            } else {
+                let src = &real[g.src as usize];
+                src.p_shepard + (g.p - src.p)
+            };
+        });
     }
 
     /// Soil with water particles: its coverage by real water (the drag's

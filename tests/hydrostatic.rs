@@ -128,7 +128,7 @@ fn plane_strain_stays_at_rest_fine() {
 /// (`walls.rs::ring_scale`), so the planar w p̃ and w σ' keep growing with r at
 /// the wall and the hoop term stays balanced there.
 #[test]
-#[ignore = "misses target: σ'zz off geostatic by 0.0208 at Δd 0.2 m (max over 20,000 steps), target ≤ 0.02 (docs/verification.md, r–z rest state)"]
+#[ignore = "misses target: σ'zz off geostatic by 0.0206 at Δd 0.2 m (max over 20,000 steps), target ≤ 0.02 (docs/verification.md, r–z rest state)"]
 fn axisymmetric_stays_at_rest_coarse() {
     assert_at_rest(&run(0.2, true));
 }

@@ -86,7 +86,7 @@ fn consolidation_within_5_percent() {
 /// resolutions of a coarse column (10 and 20 particles over its height) are
 /// not in the asymptotic range.
 #[test]
-#[ignore = "misses target: error 0.0123 → 0.0199 of q from Δd 1 to 0.5 m, target: falls (docs/verification.md, consolidation)"]
+#[ignore = "misses target: error 0.0124 → 0.0192 of q from Δd 1 to 0.5 m, target: falls (docs/verification.md, consolidation)"]
 fn consolidation_error_falls_as_spacing_halves() {
     let (coarse, fine) = (consolidation(1.0), consolidation(0.5));
     let p = mudline::verify::observed_order(coarse.errors[0], fine.errors[0], 1.0, 0.5);

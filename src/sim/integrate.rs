@@ -194,12 +194,15 @@ impl Simulation {
             // fall below its vapour pressure (still water + p_e ≥ p_min)
             let kf = sp.pore_bulk_modulus;
             let still = sp.still_water;
-            // the floor is kept for the clamp after the diffusion (a powf per particle)
-            let floor = &mut self.work.pe_floor;
-            floor.resize(z.len(), f64::NEG_INFINITY);
-            (&mut *excess_pore_pressure, &*porosity, &*dn, &*z, &mut floor[..]).into_par_iter().with_min_len(1024).for_each(|(pe, n, dn, z, f)| {
-                *f = still.map_or(f64::NEG_INFINITY, |w| w.tait.p_min - w.pressure(*z));
-                *pe = (*pe - dt * kf * dn / (n * (1.0 - n))).max(*f);
+            // The floor p_min − p̂(z) is at most p_min (p̂ ≥ 0), so p_e ≥ p_min
+            // is above it: the floor (a powf) is evaluated only below p_min.
+            let floored = |pe: f64, z: f64| match still {
+                Some(w) if !(pe >= w.tait.p_min) => pe.max(w.tait.p_min - w.pressure(z)),
+                Some(_) => pe,
+                None => pe.max(f64::NEG_INFINITY),
+            };
+            (&mut *excess_pore_pressure, &*porosity, &*dn, &*z).into_par_iter().with_min_len(1024).for_each(|(pe, n, dn, z)| {
+                *pe = floored(*pe - dt * kf * dn / (n * (1.0 - n)), *z);
             });
             // then its particle-scale noise evened out (method.md §8), under the same floor
             let delta = sp.undrained_diffusion;
@@ -207,7 +210,7 @@ impl Simulation {
                 let lists = (&self.nbr.ss, &self.work.soil_pairs[..]);
                 diffuse(&ctx, pts, ghost, lists, &self.cfg.walls.mirrors, excess_pore_pressure, (kf, delta, dt), &mut self.work.pe_diffusion);
                 if still.is_some() {
-                    (&mut *excess_pore_pressure, &floor[..]).into_par_iter().with_min_len(1024).for_each(|(pe, f)| *pe = pe.max(*f));
+                    (&mut *excess_pore_pressure, &*z).into_par_iter().with_min_len(1024).for_each(|(pe, z)| *pe = floored(*pe, *z));
                 }
             }
         }

@@ -17,7 +17,7 @@ impl Simulation {
             + self.soil.as_ref().map(|s| s.ghost.pts.capacity() * size_of::<SoilPoint>()).unwrap_or(0);
         let wk = &self.work;
         // sort keys and permutation (8 B), scratch of the largest record for sorting
-        let scratch = (wk.f64s.capacity() + wk.f64s2.capacity() + wk.ghost_hydro.capacity() + wk.pe_floor.capacity()) * 8
+        let scratch = (wk.f64s.capacity() + wk.f64s2.capacity() + wk.ghost_hydro.capacity()) * 8
             + wk.u32s.capacity() * 4
             + wk.wscratch.capacity() * size_of::<WaterPoint>()
             + wk.sscratch.capacity() * size_of::<SoilPoint>()

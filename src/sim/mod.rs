@@ -106,8 +106,6 @@ struct Work {
     strain_sums: Vec<StrainSums>,
     /// The undrained excess pore pressure's diffusion: gradients and rates.
     pe_diffusion: crate::physics::pore_pressure_diffusion::DiffusionWork,
-    /// The undrained pore water's cavitation floor p_min − p̂(z) per soil particle.
-    pe_floor: Vec<f64>,
     /// Distances of the soil pairs, from the force pass to the strain rates.
     soil_pairs: SoilPairs,
 }

@@ -29,8 +29,9 @@ impl SoilPhase {
         let (s, sp) = (&self.state, self.params);
         let rho_s = sp.grain_density;
         let poisson = sp.dp.poisson;
-        self.pts.pts.clear();
-        self.pts.pts.par_extend((0..s.len()).into_par_iter().with_min_len(512).map(|i| {
+        // written in place (collecting built each record on the stack and copied it)
+        self.pts.pts.resize(s.len(), SoilPoint::default());
+        self.pts.pts.par_iter_mut().enumerate().with_min_len(512).for_each(|(i, out)| {
             let n = s.porosity[i];
             let rho = (1.0 - n) * rho_s;
             let wr = ctx.ring(s.x[i]);
@@ -47,7 +48,7 @@ impl SoilPhase {
             } else {
                 (s.sxx[i], s.szz[i], ((k + 4.0 * g / 3.0) / rho).sqrt())
             };
-            SoilPoint {
+            *out = SoilPoint {
                 x: s.x[i],
                 z: s.z[i],
                 vx: s.vx[i],
@@ -70,8 +71,8 @@ impl SoilPhase {
                 m22: s.kgc[i][2],
                 src: i as u32,
                 mirror: u32::MAX,
-            }
-        }));
+            };
+        });
     }
 }
 

@@ -207,8 +207,10 @@ pub struct SoilStressIn<'a> {
 /// [`StrainSums`] of the real soil pairs in a half-pair sweep: the pair
 /// (i, j) adds A_j (·) to i's sums and A_i (·) to j's, (v_j − v_i) ⊗ ∇_i W
 /// being the same for both (both factors change sign); the self pair adds
-/// only to the kernel sums.
-fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, pairs: &[f64], sums: &mut Vec<StrainSums>) {
+/// only to the kernel sums. `AVG_VR`: the kernel-averaged v_r sums (7 and 8),
+/// which only the r–z hoop rate of drained and coupled soil reads (left 0
+/// otherwise, and W not evaluated).
+fn strain_sweep<const AVG_VR: bool>(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, pairs: &[f64], sums: &mut Vec<StrainSums>) {
     let k = ctx.kernel;
     sums.clear();
     sums.resize(soil.pts.len(), [0.0; 9]);
@@ -217,14 +219,17 @@ fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, pairs: &
         for i in range {
             let pi = &soil.pts[i];
             // the particle's own term (its list holds it; the upper entries do not)
-            let w0 = k.w(0.0);
-            let mut own = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, pi.area * w0 * pi.vx, pi.area * w0];
+            let mut own = [0.0; 9];
+            if AVG_VR {
+                let w0 = k.w(0.0);
+                (own[7], own[8]) = (pi.area * w0 * pi.vx, pi.area * w0);
+            }
             let (slot0, upper, nreal) = ss.upper_entries(i);
             for (&e, &r) in upper[..nreal].iter().zip(&pairs[slot0..]) {
                 if r < 0.0 {
                     continue;
                 }
-                let (wk, f) = k.w_and_grad(r);
+                let (wk, f) = if AVG_VR { k.w_and_grad(r) } else { (0.0, k.grad_factor(r)) };
                 let j = e as usize;
                 let pj = &soil.pts[j];
                 let (dx, dz) = (pi.x - pj.x, pi.z - pj.z);
@@ -234,14 +239,16 @@ fn strain_sweep(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, pairs: &
                 for (o, x) in own.iter_mut().zip(t) {
                     *o += pj.area * x;
                 }
-                own[7] += pj.area * wk * pj.vx;
-                own[8] += pj.area * wk;
                 let other = &mut acc[j - base];
                 for (o, x) in other.iter_mut().zip(t) {
                     *o += pi.area * x;
                 }
-                other[7] += pi.area * wk * pi.vx;
-                other[8] += pi.area * wk;
+                if AVG_VR {
+                    own[7] += pj.area * wk * pj.vx;
+                    own[8] += pj.area * wk;
+                    other[7] += pi.area * wk * pi.vx;
+                    other[8] += pi.area * wk;
+                }
             }
             for (o, x) in acc[i - base].iter_mut().zip(own) {
                 *o += x;
@@ -346,7 +353,11 @@ pub fn soil_strain_rates(
     let own_hoop = sp.drainage == crate::scene::Drainage::Undrained;
     let SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc, sums } = out;
     let (ss, pairs) = lists;
-    strain_sweep(ctx, soil, ss, pairs, sums);
+    if axi && !own_hoop {
+        strain_sweep::<true>(ctx, soil, ss, pairs, sums);
+    } else {
+        strain_sweep::<false>(ctx, soil, ss, pairs, sums);
+    }
     let sums = &sums[..];
     (dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc).into_par_iter().enumerate().with_min_len(128).for_each(
         |(i, (dn_o, dxx_o, dzz_o, dxz_o, dhh_o, lam_o, kgc_o))| {

@@ -33,6 +33,11 @@
 //!   cavitation, and the soil that unloads most reaches it;
 //! - the coupled mixture: stable at the CFL step, 10⁴ times the explicit drag
 //!   limit.
+//!
+//! `MUDLINE_SPUDCAN_SAND_DD` and `MUDLINE_SPUDCAN_CLAY_DD` [m] replace the
+//! 0.5 m of the Δd 0.5 m runs, to measure the hold and load-control tests at a
+//! finer spacing (docs/spudcan.md: `MUDLINE_SPUDCAN_SAND_DD=0.25 cargo test
+//! --release --test spudcan sand_load_control -- --nocapture`).
 
 mod common;
 
@@ -49,6 +54,14 @@ const SAND_RISE_DD: f64 = 0.25;
 /// End of the sand's velocity runs: d/D = 0.3 at 0.2 m/s [s].
 const SAND_END_S: f64 = 11.7;
 const CLAY_DD: f64 = 0.5;
+
+/// The spacing in environment variable `var` [m], else `default`.
+fn spacing(var: &str, default: f64) -> f64 {
+    match std::env::var(var) {
+        Ok(s) => s.parse().ok().filter(|d: &f64| *d > 0.0 && d.is_finite()).unwrap_or_else(|| panic!("{var} = {s:?}: a spacing in m, > 0")),
+        Err(_) => default,
+    }
+}
 
 fn scene(name: &str, spacing_m: f64) -> Scene {
     let mut scene = common::scene(name);
@@ -246,7 +259,7 @@ fn last_seconds(samples: &[Sample], s: f64) -> (f64, f64, f64, f64) {
 // ---- sand ------------------------------------------------------------------
 
 fn sand() -> Scene {
-    scene("spudcan_sand.toml", SAND_DD)
+    scene("spudcan_sand.toml", spacing("MUDLINE_SPUDCAN_SAND_DD", SAND_DD))
 }
 
 fn sand_run() -> &'static VelocityRun {
@@ -389,7 +402,7 @@ fn drained_sand_resistance_is_rate_independent() {
         );
         b / a - 1.0
     };
-    let coarse = change(SAND_DD, &sand_run().curve);
+    let coarse = change(sand().simulation.spacing_m, &sand_run().curve);
     let fine = change(SAND_RISE_DD, &sand_fine_run().curve);
     assert!(fine.abs() <= 0.05, "at Δd {SAND_RISE_DD} m the 0.05 m/s run differs by {:+.1} %", 100.0 * fine);
     assert!(fine.abs() < coarse.abs(), "the difference did not fall as Δd halved: {:+.1} % → {:+.1} %", 100.0 * coarse, 100.0 * fine);
@@ -398,7 +411,7 @@ fn drained_sand_resistance_is_rate_independent() {
 // ---- clay ------------------------------------------------------------------
 
 fn clay() -> Scene {
-    scene("spudcan_clay.toml", CLAY_DD)
+    scene("spudcan_clay.toml", spacing("MUDLINE_SPUDCAN_CLAY_DD", CLAY_DD))
 }
 
 /// The clay at the scene's 0.5 m/s to d/D 0.8 (24.2 s).

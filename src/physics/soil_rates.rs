@@ -207,9 +207,10 @@ pub struct SoilStressIn<'a> {
 /// [`StrainSums`] of the real soil pairs in a half-pair sweep: the pair
 /// (i, j) adds A_j (·) to i's sums and A_i (·) to j's, (v_j − v_i) ⊗ ∇_i W
 /// being the same for both (both factors change sign); the self pair adds
-/// only to the kernel sums. `AVG_VR`: the kernel-averaged v_r sums (7 and 8),
-/// which only the r–z hoop rate of drained and coupled soil reads (left 0
-/// otherwise, and W not evaluated).
+/// only to the kernel sums. `AVG_VR`: the real pairs' shares of the
+/// kernel-averaged v_r sums (7 and 8), which only the r–z hoop rate of drained
+/// and coupled soil reads; without it this sweep leaves them 0 and evaluates no
+/// W (`add_ghost_terms` still adds the ghosts' shares).
 fn strain_sweep<const AVG_VR: bool>(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, pairs: &[f64], sums: &mut Vec<StrainSums>) {
     let k = ctx.kernel;
     sums.clear();

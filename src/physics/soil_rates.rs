@@ -210,7 +210,7 @@ pub struct SoilStressIn<'a> {
 /// only to the kernel sums. `AVG_VR`: the real pairs' shares of the
 /// kernel-averaged v_r sums (7 and 8), which only the r–z hoop rate of drained
 /// and coupled soil reads; without it this sweep leaves them 0 and evaluates no
-/// W (`add_ghost_terms` still adds the ghosts' shares).
+/// W (as `add_ghost_terms` does for the ghosts' shares).
 fn strain_sweep<const AVG_VR: bool>(ctx: &Ctx, soil: &PointSet<SoilPoint>, ss: &Neighbours, pairs: &[f64], sums: &mut Vec<StrainSums>) {
     let k = ctx.kernel;
     sums.clear();
@@ -268,9 +268,9 @@ pub type StrainSums = [f64; 9];
 
 /// Adds the ghost neighbours of soil particle i to its [`StrainSums`] and
 /// returns the no-slip images' normal-derivative terms of L, already
-/// corrected (xx, xz, zx, zz).
+/// corrected (xx, xz, zx, zz). `AVG_VR` as for [`strain_sweep`].
 #[inline(always)]
-fn add_ghost_terms(
+fn add_ghost_terms<const AVG_VR: bool>(
     ctx: &Ctx,
     soil: &PointSet<SoilPoint>,
     ghost: &PointSet<SoilPoint>,
@@ -286,15 +286,17 @@ fn add_ghost_terms(
         if r < 0.0 {
             continue;
         }
-        let (wk, f) = ctx.kernel.w_and_grad(r);
+        let (wk, f) = if AVG_VR { ctx.kernel.w_and_grad(r) } else { (0.0, ctx.kernel.grad_factor(r)) };
         let pj = &ghost.pts[(e & !GHOST) as usize];
         let (dx, dz) = (pi.x - pj.x, pi.z - pj.z);
         let ml = -pj.area * f;
         sum[4] += ml * dx * dx;
         sum[5] += ml * dx * dz;
         sum[6] += ml * dz * dz;
-        sum[7] += pj.area * wk * pj.vx;
-        sum[8] += pj.area * wk;
+        if AVG_VR {
+            sum[7] += pj.area * wk * pj.vx;
+            sum[8] += pj.area * wk;
+        }
         let (gx, gz) = (f * dx, f * dz);
         let mi = (pj.mirror != u32::MAX).then(|| &mirrors[pj.mirror as usize]).filter(|m| m.v != m.q);
         if let Some(m) = mi {
@@ -354,7 +356,8 @@ pub fn soil_strain_rates(
     let own_hoop = sp.drainage == crate::scene::Drainage::Undrained;
     let SoilRatesOut { dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc, sums } = out;
     let (ss, pairs) = lists;
-    if axi && !own_hoop {
+    let avg_vr = axi && !own_hoop;
+    if avg_vr {
         strain_sweep::<true>(ctx, soil, ss, pairs, sums);
     } else {
         strain_sweep::<false>(ctx, soil, ss, pairs, sums);
@@ -364,7 +367,8 @@ pub fn soil_strain_rates(
         |(i, (dn_o, dxx_o, dzz_o, dxz_o, dhh_o, lam_o, kgc_o))| {
             let pi = &soil.pts[i];
             let mut sum = sums[i];
-            let [cxx, cxz, czx, czz] = add_ghost_terms(ctx, soil, ghost, lists, mirrors, i, &mut sum);
+            let ghost_terms = if avg_vr { add_ghost_terms::<true> } else { add_ghost_terms::<false> };
+            let [cxx, cxz, czx, czz] = ghost_terms(ctx, soil, ghost, lists, mirrors, i, &mut sum);
             let [uxx, uxz, uzx, uzz, l0, l1, l2, vr_sum, w_sum] = sum;
             let l = [l0, l1, l2];
             // L = U M + the corrected terms (rows: velocity component, columns: gradient)

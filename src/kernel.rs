@@ -87,7 +87,7 @@ impl Wendland2D {
         self.lattice_sum(dd, |r| -0.5 * dd * dd * self.grad_factor(r) * r * r)
     }
 
-    fn lattice_sum(&self, dd: f64, f: impl Fn(f64) -> f64) -> f64 {
+    pub fn lattice_sum(&self, dd: f64, f: impl Fn(f64) -> f64) -> f64 {
         let n = (self.support() / dd).ceil() as i32;
         let mut s = 0.0;
         for i in -n..=n {

@@ -101,7 +101,7 @@ fn missing_or_empty_regions_name_the_key() {
 /// Everything that evolves, as bit patterns, for exact comparison.
 fn fingerprint(sim: &Simulation) -> Vec<u64> {
     let st = sim.save_state();
-    let mut v = vec![st.time_s.to_bits(), st.step, st.dt_prev_s.to_bits(), st.wall_crossings];
+    let mut v = vec![st.time_s.to_bits(), st.step, st.dt_prev_s.to_bits(), st.pe_diffusion_pending_s.to_bits(), st.wall_crossings];
     if let Some(w) = &st.water {
         v.extend(w.id.iter().map(|&i| i as u64));
         for a in [&w.x, &w.z, &w.vx, &w.vz, &w.rho, &w.mass, &w.pressure] {
@@ -110,7 +110,7 @@ fn fingerprint(sim: &Simulation) -> Vec<u64> {
     }
     if let Some(s) = &st.soil {
         v.extend(s.id.iter().map(|&i| i as u64));
-        for a in [&s.x, &s.z, &s.vx, &s.vz, &s.porosity, &s.sxx, &s.szz, &s.sxz, &s.shh, &s.plastic_strain] {
+        for a in [&s.x, &s.z, &s.vx, &s.vz, &s.porosity, &s.sxx, &s.szz, &s.sxz, &s.shh, &s.plastic_strain, &s.excess_pore_pressure] {
             v.extend(a.iter().map(|x| x.to_bits()));
         }
     }
@@ -152,6 +152,36 @@ fn save_and_restore_continue_bit_identically() {
     let dam = Simulation::new(common::scene("dam_break.toml")).unwrap();
     let e = sim.restore_state(&dam.save_state()).err().expect("foreign state accepted");
     assert_eq!(e, StepError::DifferentScene, "{e}");
+}
+
+/// The undrained clay at Δd = 0.5 m, whose pore-pressure diffusion runs every
+/// `undrained_diffusion_every` steps over the time since it last ran: saved
+/// between two runs of it, restored, and stepped past the next two, in the same
+/// simulation and in a fresh one; every state value matches bit for bit.
+#[test]
+fn undrained_clay_save_and_restore_continue_bit_identically() {
+    let mut scene = common::scene("spudcan_clay.toml");
+    scene.simulation.spacing_m = 0.5;
+    let mut sim = Simulation::new(scene.clone()).unwrap();
+    let every = sim.soil_params().unwrap().undrained_diffusion_every;
+    assert!(every > 1, "the clay's diffusion runs every {every} steps");
+    for _ in 0..(3 * every + every / 2) {
+        sim.step(None).unwrap();
+    }
+    let saved = sim.save_state();
+    assert!(saved.pe_diffusion_pending_s > 0.0, "saved between two runs of the diffusion");
+    let run = |sim: &mut Simulation| {
+        for _ in 0..2 * every {
+            sim.step(None).unwrap();
+        }
+        fingerprint(sim)
+    };
+    let first = run(&mut sim);
+    sim.restore_state(&saved).unwrap();
+    assert!(run(&mut sim) == first, "restored run differs from the original");
+    let mut fresh = Simulation::new(scene).unwrap();
+    fresh.restore_state(&saved).unwrap();
+    assert!(run(&mut fresh) == first, "run restored into a fresh simulation differs from the original");
 }
 
 /// Every value a step leaves behind is finite (the solver's promise: a step

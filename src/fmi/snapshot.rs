@@ -336,6 +336,13 @@ pub fn check_sim_state(st: &SimState, sim: &Simulation) -> Result<(), String> {
             return Err(format!("{name} = {v}: must be finite and ≥ 0"));
         }
     }
+    // a part of the time run so far
+    if !(st.pe_diffusion_pending_s >= 0.0 && st.pe_diffusion_pending_s <= st.time_s) {
+        return Err(format!(
+            "pe_diffusion_pending_s = {} s: must be between 0 and the state's time_s = {} s",
+            st.pe_diffusion_pending_s, st.time_s
+        ));
+    }
     if let Some(dt_max) = largest_cfl_step(sim) {
         if st.dt_cfl_s > dt_max {
             return Err(format!("dt_cfl_s = {} s: the scene's CFL step is at most {dt_max} s", st.dt_cfl_s));

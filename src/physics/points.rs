@@ -390,6 +390,10 @@ pub struct SoilParams {
     /// Undrained: δ of the excess pore pressure's diffusion [-] (0: off).
     #[serde(default)]
     pub undrained_diffusion: f64,
+    /// Undrained: the diffusion runs every this many steps, over the time
+    /// since it last ran (≥ 1; see `pore_pressure_diffusion::steps_between`).
+    #[serde(default)]
+    pub undrained_diffusion_every: u64,
 }
 
 impl SoilParams {

@@ -23,6 +23,35 @@ use crate::neighbours::{Neighbours, GHOST};
 use rayon::prelude::*;
 use std::ops::Range;
 
+/// η² / h² of the pair weight r²/(r² + η²).
+const ETA2: f64 = 0.01;
+
+/// The largest decay of any mode between two runs of [`diffuse`] [-]. At
+/// 1 % (133 steps in the clay) each run was a jolt the yielding clay felt: under
+/// load control it crept at 3.5 mm/s after 88 s, and the pull-out's suction
+/// stopped 5.7 kPa short of cavitation; at 0.1 % both are as at every step.
+const MAX_DECAY: f64 = 0.001;
+
+/// Steps between two runs of [`diffuse`], each over the time since the last:
+/// the most after which no mode has decayed by more than 0.1 %, so running it
+/// less often changes p_e by a small part of what it removes. Per step a mode
+/// decays by at most 2 δ h c̄ Δt Σ_j A_j 2 (−F_ij) r²/(r² + η²) (Gershgorin,
+/// the odd-even mode's bound), with c̄ Δt ≤ C h (the CFL step of undrained
+/// soil is C h over the largest c̄) and the sum over the lattice of Δd. At the
+/// clay's δ = 3e-5, C = 0.3 and h = 1.2 Δd that is 7.5e-5 per step: 13 steps.
+pub fn steps_between(delta: f64, cfl: f64, k: &crate::kernel::Wendland2D, dd: f64) -> u64 {
+    let eta2 = ETA2 * k.h * k.h;
+    let sum = k.lattice_sum(dd, |r| if r > 0.0 { dd * dd * 2.0 * (-k.grad_factor(r)) * r * r / (r * r + eta2) } else { 0.0 });
+    let per_step = 2.0 * delta * cfl * k.h * k.h * sum;
+    let n = (MAX_DECAY / per_step).floor();
+    // δ = 0 (off) or a decay above 0.1 % per step: every step
+    if n.is_finite() && n >= 1.0 {
+        n.min(u32::MAX as f64) as u64
+    } else {
+        1
+    }
+}
+
 /// Scratch of [`diffuse`]: per particle the gradient, the undrained speed
 /// and the rate; per ghost its speed and its mirrored gradient (computed once
 /// per point rather than once per pair).
@@ -64,7 +93,7 @@ pub fn diffuse(
     work: &mut DiffusionWork,
 ) {
     let k = ctx.kernel;
-    let eta2 = 0.01 * k.h * k.h;
+    let eta2 = ETA2 * k.h * k.h;
     let rows = Rows {
         starts: &soil.idx.start,
         nx: ctx.grid.nx,
@@ -279,6 +308,11 @@ mod tests {
 
     /// p_e after one step of Δt with δ = 0.1 from the field `f(x, z)`.
     fn step(p: &Patch, f: impl Fn(f64, f64) -> f64, dt: f64) -> (Vec<f64>, Vec<f64>) {
+        step_with(p, f, dt, 0.1)
+    }
+
+    /// p_e after one run of Δt with δ `delta` from the field `f(x, z)`.
+    fn step_with(p: &Patch, f: impl Fn(f64, f64) -> f64, dt: f64, delta: f64) -> (Vec<f64>, Vec<f64>) {
         let ctx = Ctx {
             kernel: Wendland2D::new(1.2 * DD),
             grid: &p.grid,
@@ -295,7 +329,7 @@ mod tests {
             (&p.ss, &p.pairs),
             &[],
             &mut pe,
-            (0.0, 0.1, dt),
+            (0.0, delta, dt),
             &mut DiffusionWork::default(),
         );
         (before, pe)
@@ -339,6 +373,26 @@ mod tests {
             (s1 - s0).abs() < 1e-12 * before.iter().map(|v| v.abs()).sum::<f64>(),
             "Σ A p_e {s0} → {s1}"
         );
+    }
+
+    /// The clay's δ = 3e-5 at C = 0.3, h = 1.2 Δd runs every 13 steps (the
+    /// bound 2 δ C h² Σ = 7.51e-5 per step); 0.1 % or more per step, or δ = 0,
+    /// every step. The odd-even mode's measured decay over those 13 CFL steps
+    /// (c̄ Δt = C h) stays within the 0.1 %.
+    #[test]
+    fn steps_between_bounds_the_decay_per_run() {
+        let k = Wendland2D::new(1.2 * 0.5);
+        assert_eq!(steps_between(3.0e-5, 0.3, &k, 0.5), 13);
+        assert_eq!(steps_between(0.0, 0.3, &k, 0.5), 1);
+        assert_eq!(steps_between(3.0e-3, 0.3, &k, 0.5), 1);
+        // the patch's c_u = √(c² + Kf/(n ρ sat)) with Kf = 0: 100 m/s
+        let p = patch();
+        let (delta, cfl) = (3.0e-5, 0.3);
+        let every = steps_between(delta, cfl, &Wendland2D::new(1.2 * DD), DD) as f64;
+        let dt = cfl * 1.2 * DD / 100.0;
+        let (before, after) = step_with(&p, |x, z| if ((x / DD) as i64 + (z / DD) as i64) % 2 == 0 { 1.0 } else { -1.0 }, every * dt, delta);
+        let decay = interior(&p, 4.0 * 1.2 * DD).map(|i| 1.0 - after[i] / before[i]).fold(0.0, f64::max);
+        assert!(decay > 0.5 * MAX_DECAY && decay <= MAX_DECAY, "odd-even mode: {decay:.4e} over {every} steps");
     }
 
     /// Decay per step of a mode of wavelength λ along x in the interior:

@@ -167,5 +167,11 @@ pub(super) fn soil_params(scene: &Scene) -> Option<SoilParams> {
         },
         local_damping: so.local_damping,
         undrained_diffusion: if so.drainage == Drainage::Undrained { so.undrained_diffusion } else { 0.0 },
+        undrained_diffusion_every: crate::physics::pore_pressure_diffusion::steps_between(
+            so.undrained_diffusion,
+            scene.simulation.cfl,
+            &Wendland2D::new(scene.simulation.smoothing_ratio * scene.simulation.spacing_m),
+            scene.simulation.spacing_m,
+        ),
     })
 }

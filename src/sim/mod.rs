@@ -246,6 +246,7 @@ impl Simulation {
             step: self.clock.step,
             dt_prev_s: self.clock.dt_prev_s,
             dt_cfl_s: self.clock.dt_cfl_s,
+            pe_diffusion_pending_s: self.clock.pe_diffusion_pending_s,
             wall_crossings: self.losses.wall_crossings,
             left_domain: self.losses.left_domain,
             nbr: self.nbr.clone(),
@@ -277,7 +278,13 @@ impl Simulation {
             s.state.clone_from(st);
         }
         self.bodies.clone_from(&state.bodies);
-        self.clock = Clock { time_s: state.time_s, step: state.step, dt_prev_s: state.dt_prev_s, dt_cfl_s: state.dt_cfl_s };
+        self.clock = Clock {
+            time_s: state.time_s,
+            step: state.step,
+            dt_prev_s: state.dt_prev_s,
+            dt_cfl_s: state.dt_cfl_s,
+            pe_diffusion_pending_s: state.pe_diffusion_pending_s,
+        };
         self.losses = Losses { wall_crossings: state.wall_crossings, left_domain: state.left_domain };
         self.nbr.clone_from(&state.nbr);
         self.checked = false;

@@ -18,6 +18,9 @@ pub struct SimState {
     pub dt_prev_s: f64,
     /// CFL step of the last force evaluation [s].
     pub dt_cfl_s: f64,
+    /// Undrained soil: the time since its excess pore pressure's diffusion
+    /// last ran [s] (it runs every `SoilParams::undrained_diffusion_every` steps).
+    pub pe_diffusion_pending_s: f64,
     /// Particles reflected back after crossing a wall.
     pub wall_crossings: u64,
     /// Particles that left through an open edge (removed): count and mass
@@ -37,6 +40,8 @@ pub(super) struct Clock {
     pub dt_prev_s: f64,
     /// CFL step of the last force evaluation [s].
     pub dt_cfl_s: f64,
+    /// Time since the undrained p_e diffusion last ran [s].
+    pub pe_diffusion_pending_s: f64,
 }
 
 /// Particles that left the run: reflected at walls, removed at open edges.

@@ -363,11 +363,11 @@ pub fn soil_strain_rates(
         strain_sweep::<false>(ctx, soil, ss, pairs, sums);
     }
     let sums = &sums[..];
+    let ghost_terms = if avg_vr { add_ghost_terms::<true> } else { add_ghost_terms::<false> };
     (dn, dsxx, dszz, dsxz, dshh, lambda_dot, kgc).into_par_iter().enumerate().with_min_len(128).for_each(
         |(i, (dn_o, dxx_o, dzz_o, dxz_o, dhh_o, lam_o, kgc_o))| {
             let pi = &soil.pts[i];
             let mut sum = sums[i];
-            let ghost_terms = if avg_vr { add_ghost_terms::<true> } else { add_ghost_terms::<false> };
             let [cxx, cxz, czx, czz] = ghost_terms(ctx, soil, ghost, lists, mirrors, i, &mut sum);
             let [uxx, uxz, uzx, uzz, l0, l1, l2, vr_sum, w_sum] = sum;
             let l = [l0, l1, l2];

@@ -4,6 +4,7 @@
 use crate::grid::CellGrid;
 use crate::kernel::Wendland2D;
 use crate::physics::drucker_prager::DruckerPrager;
+use crate::physics::pore_pressure_diffusion::steps_between;
 use crate::physics::points::{Ctx, SoilParams, WaterParams};
 use crate::physics::walls::{MirrorParams, Walls};
 use crate::scene::{DeltaSphForm, Drainage, DragVelocity, Geometry, MotionSection, Scene, WaterContinuity};
@@ -150,28 +151,27 @@ pub(super) fn water_params(scene: &Scene) -> Option<WaterParams> {
 /// The soil's parameters, if the scene has soil.
 pub(super) fn soil_params(scene: &Scene) -> Option<SoilParams> {
     let g = scene.simulation.gravity_m_s2;
-    scene.soil.as_ref().map(|so| SoilParams {
-        grain_density: so.grain_density_kg_m3,
-        dp: DruckerPrager::with_flow_rule(so.friction_angle_deg, so.dilatancy_angle_deg, so.poisson_ratio, so.flow_rule),
-        permeability: so.permeability_m_s,
-        av_alpha: so.artificial_viscosity,
-        av_beta: so.artificial_viscosity_beta,
-        drainage: so.drainage,
-        still_water: scene.water.as_ref().filter(|_| so.drainage.single_phase()).map(|w| w.still_water(g)),
-        pore_bulk_modulus: match so.drainage {
-            Drainage::Undrained => so.pore_fluid_bulk_modulus_pa.unwrap_or_else(|| {
-                let w = scene.water.as_ref().expect("validated: undrained soil without its Kf has a [water] section");
-                w.density_kg_m3 * w.sound_speed_m_s * w.sound_speed_m_s
-            }),
-            _ => 0.0,
-        },
-        local_damping: so.local_damping,
-        undrained_diffusion: if so.drainage == Drainage::Undrained { so.undrained_diffusion } else { 0.0 },
-        undrained_diffusion_every: crate::physics::pore_pressure_diffusion::steps_between(
-            so.undrained_diffusion,
-            scene.simulation.cfl,
-            &Wendland2D::new(scene.simulation.smoothing_ratio * scene.simulation.spacing_m),
-            scene.simulation.spacing_m,
-        ),
+    scene.soil.as_ref().map(|so| {
+        let undrained_diffusion = if so.drainage == Drainage::Undrained { so.undrained_diffusion } else { 0.0 };
+        let kernel = Wendland2D::new(scene.smoothing_length_m());
+        SoilParams {
+            grain_density: so.grain_density_kg_m3,
+            dp: DruckerPrager::with_flow_rule(so.friction_angle_deg, so.dilatancy_angle_deg, so.poisson_ratio, so.flow_rule),
+            permeability: so.permeability_m_s,
+            av_alpha: so.artificial_viscosity,
+            av_beta: so.artificial_viscosity_beta,
+            drainage: so.drainage,
+            still_water: scene.water.as_ref().filter(|_| so.drainage.single_phase()).map(|w| w.still_water(g)),
+            pore_bulk_modulus: match so.drainage {
+                Drainage::Undrained => so.pore_fluid_bulk_modulus_pa.unwrap_or_else(|| {
+                    let w = scene.water.as_ref().expect("validated: undrained soil without its Kf has a [water] section");
+                    w.density_kg_m3 * w.sound_speed_m_s * w.sound_speed_m_s
+                }),
+                _ => 0.0,
+            },
+            local_damping: so.local_damping,
+            undrained_diffusion,
+            undrained_diffusion_every: steps_between(undrained_diffusion, scene.simulation.cfl, &kernel, scene.simulation.spacing_m),
+        }
     })
 }

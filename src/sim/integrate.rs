@@ -205,17 +205,17 @@ impl Simulation {
                 *pe = floored(*pe - dt * kf * dn / (n * (1.0 - n)), *z);
             });
             // then its particle-scale noise evened out (method.md §8), under the same floor
+            // it acts over seconds: every `undrained_diffusion_every` steps, over the time since it last ran
             let delta = sp.undrained_diffusion;
             if delta > 0.0 {
                 self.clock.pe_diffusion_pending_s += dt;
-            }
-            // it acts over seconds: every `undrained_diffusion_every` steps, over the time since it last ran
-            if delta > 0.0 && (self.clock.step + 1) % sp.undrained_diffusion_every.max(1) == 0 {
-                let lists = (&self.nbr.ss, &self.work.soil_pairs[..]);
-                let interval = std::mem::take(&mut self.clock.pe_diffusion_pending_s);
-                diffuse(&ctx, pts, ghost, lists, &self.cfg.walls.mirrors, excess_pore_pressure, (kf, delta, interval), &mut self.work.pe_diffusion);
-                if still.is_some() {
-                    (&mut *excess_pore_pressure, &*z).into_par_iter().with_min_len(1024).for_each(|(pe, z)| *pe = floored(*pe, *z));
+                if (self.clock.step + 1) % sp.undrained_diffusion_every.max(1) == 0 {
+                    let lists = (&self.nbr.ss, &self.work.soil_pairs[..]);
+                    let interval = std::mem::take(&mut self.clock.pe_diffusion_pending_s);
+                    diffuse(&ctx, pts, ghost, lists, &self.cfg.walls.mirrors, excess_pore_pressure, (kf, delta, interval), &mut self.work.pe_diffusion);
+                    if still.is_some() {
+                        (&mut *excess_pore_pressure, &*z).into_par_iter().with_min_len(1024).for_each(|(pe, z)| *pe = floored(*pe, *z));
+                    }
                 }
             }
         }

@@ -142,14 +142,14 @@ fn soil_stress_sweep(ctx: &Ctx, sp: &SoilParams, points: PhasePoints<SoilPoint>,
             let eta_i = pi.w * pi.rho;
             let (mut fx, mut fz) = (0.0, 0.0);
             let (slot0, upper, nreal) = ss.upper_entries(i);
-            for (n, (&e, r_cached)) in upper.iter().zip(pairs.run(slot0, upper.len())).enumerate() {
-                let (is_ghost, j) = (n >= nreal, (e & !GHOST) as usize);
-                let pj = if is_ghost { &ghost.pts[j] } else { &soil.pts[j] };
+            let (real_r, ghost_r) = pairs.run(slot0, upper.len()).split_at_mut(nreal);
+            // the pair's S·G and Π/w̄ G (None beyond the support), its distance cached
+            let pair = |pj: &SoilPoint, r_cached: &mut f64| {
                 let (dx, dz) = (pi.x - pj.x, pi.z - pj.z);
                 let r2 = dx * dx + dz * dz;
                 if r2 >= r2max {
                     *r_cached = BEYOND;
-                    continue;
+                    return None;
                 }
                 let r = r2.sqrt();
                 *r_cached = r;
@@ -160,15 +160,23 @@ fn soil_stress_sweep(ctx: &Ctx, sp: &SoilParams, points: PhasePoints<SoilPoint>,
                 let av = monaghan(sp.av_alpha, sp.av_beta, h, 0.5 * (pi.c + pj.c), 0.5 * (pi.rho + pj.rho), vdotx, r2) / wbar;
                 // volume form with T = w σ' (odd across the axis)
                 let (sxx, szz, sxz) = (pi.txx + pj.txx, pi.tzz + pj.tzz, pi.txz + pj.txz);
-                let (sgx, sgz) = (sxx * gx + sxz * gz, sxz * gx + szz * gz);
-                let (pgx, pgz) = (av * gx, av * gz);
+                Some((sxx * gx + sxz * gz, sxz * gx + szz * gz, av * gx, av * gz))
+            };
+            // real neighbours, then ghosts (the lists' order): separate loops test no kind per pair
+            for (&j, r_cached) in upper[..nreal].iter().zip(real_r) {
+                let (j, pj) = (j as usize, &soil.pts[j as usize]);
+                let Some((sgx, sgz, pgx, pgz)) = pair(pj, r_cached) else { continue };
                 fx += pj.area * sgx - eta_i * pj.m * pgx;
                 fz += pj.area * sgz - eta_i * pj.m * pgz;
-                if !is_ghost {
-                    let eta_j = pj.w * pj.rho;
-                    fx_acc[j - base] -= pi.area * sgx - eta_j * pi.m * pgx;
-                    fz_acc[j - base] -= pi.area * sgz - eta_j * pi.m * pgz;
-                }
+                let eta_j = pj.w * pj.rho;
+                fx_acc[j - base] -= pi.area * sgx - eta_j * pi.m * pgx;
+                fz_acc[j - base] -= pi.area * sgz - eta_j * pi.m * pgz;
+            }
+            for (&e, r_cached) in upper[nreal..].iter().zip(ghost_r) {
+                let pj = &ghost.pts[(e & !GHOST) as usize];
+                let Some((sgx, sgz, pgx, pgz)) = pair(pj, r_cached) else { continue };
+                fx += pj.area * sgx - eta_i * pj.m * pgx;
+                fz += pj.area * sgz - eta_i * pj.m * pgz;
             }
             fx_acc[i - base] += fx;
             fz_acc[i - base] += fz;

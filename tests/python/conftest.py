@@ -1,5 +1,5 @@
-"""Shared fixtures of the FMU tests: the built Spudcan.fmu (sand) and
-SpudcanClay.fmu (clay), unpacked once."""
+"""Shared fixtures of the Python tests: the built Spudcan.fmu (sand) and
+SpudcanClay.fmu (clay), unpacked once, and the release `mudline` binary."""
 
 import os
 import pathlib
@@ -9,13 +9,16 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+def target_dir() -> pathlib.Path:
+    """Cargo's target directory (CARGO_TARGET_DIR, relative to the workspace, or target/)."""
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    return target if target.is_absolute() else ROOT / target
+
+
 def fmu_path(name="Spudcan.fmu") -> pathlib.Path:
     if name == "Spudcan.fmu" and os.environ.get("SPUDCAN_FMU"):
         return pathlib.Path(os.environ["SPUDCAN_FMU"])
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    if not target.is_absolute():
-        target = ROOT / target
-    return target / "fmu" / name
+    return target_dir() / "fmu" / name
 
 
 def _built(name):
@@ -40,3 +43,12 @@ def unzipped(fmu, tmp_path_factory) -> str:
     from fmpy import extract
 
     return extract(fmu, unzipdir=str(tmp_path_factory.mktemp("spudcan_fmu")))
+
+
+@pytest.fixture(scope="session")
+def mudline() -> str:
+    """The release build of the `mudline` command line."""
+    p = target_dir() / "release" / "mudline"
+    if not p.is_file():
+        pytest.fail(f"{p} does not exist: build it with `cargo build --release`")
+    return str(p)

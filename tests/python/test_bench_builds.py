@@ -1,6 +1,5 @@
 """scripts/bench_builds.py: the interleaved comparison of builds reads `mudline bench`'s table."""
 
-import os
 import pathlib
 import subprocess
 import sys
@@ -8,16 +7,8 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
-def mudline() -> pathlib.Path:
-    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    if not target.is_absolute():
-        target = ROOT / target
-    return target / "release" / "mudline"
-
-
-def test_two_builds_side_by_side_on_the_clay_scene():
-    binary = str(mudline())
-    assert pathlib.Path(binary).is_file(), f"{binary}: build it with `cargo build --release`"
+def test_two_builds_side_by_side_on_the_clay_scene(mudline):
+    binary = mudline
     out = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "bench_builds.py"), "--rounds", "2", "--threads", "1,2",
          "--steps", "20", "--spacing", "1.0", binary, binary],
